@@ -1,0 +1,398 @@
+<?xml version="1.0"?>
+<!--
+  UR5e + Robotiq Hand-E on a stationary Clearpath Ridgeback, written for this project.
+
+  Sources (see shared/reference/hardware.md):
+  * UR5e joint origins, masses, centres of mass, inertias and limits: UniversalRobots
+    Universal_Robots_ROS2_Description, config/ur5e/*.yaml (inertias: the measured values of
+    2.5.0 / 3.1.0), equal to UR's DH table (tested in tests/test_kinematics.py).
+  * Collision geometry: primitives (cylinders, boxes) that cover the real links; visuals are
+    the same primitives. [chosen]
+  * Robotiq Hand-E: stroke 0..25 mm per finger, mass/CoM of coupler, body and fingers, tip
+    0.1455 m from the gripper base. The fingertips are custom (as on the lab's robot, which
+    handles a 70 mm vessel that the stock 50 mm stroke cannot span): each pad's inner face
+    sits 15 mm outboard of the stock position, so the gap spans 30..80 mm. [chosen]
+  * Ridgeback: footprint 0.960 x 0.793 m, arm mount plate 0.306 m above the floor; the mount
+    is 0.28 m ahead of the base centre to give the arm reach over the bench. [chosen]
+  Every frame link carries an explicit zero inertial: PyBullet gives a link without one
+  1 kg and unit inertia, which Pinocchio does not.
+-->
+<robot name="ur5e_hande_ridgeback">
+  <material name="ur_grey"><color rgba="0.70 0.72 0.75 1"/></material>
+  <material name="ur_blue"><color rgba="0.20 0.45 0.75 1"/></material>
+  <material name="dark"><color rgba="0.15 0.15 0.17 1"/></material>
+  <material name="ridgeback_yellow"><color rgba="0.95 0.75 0.10 1"/></material>
+  <material name="pad"><color rgba="0.05 0.05 0.05 1"/></material>
+  <!-- Ridgeback: stationary base block, 195 kg [P], body from 0.03 m to the 0.306 m top plate -->
+  <link name="ridgeback_base_link">
+    <inertial>
+      <origin xyz="0 0 0.17" rpy="0 0 0"/>
+      <mass value="195"/>
+      <inertia ixx="11.45665625" ixy="0" ixz="0" iyy="16.21386" iyz="0" izz="25.19479625"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0.168" rpy="0 0 0"/>
+      <geometry><box size="0.96 0.793 0.276"/></geometry>
+      <material name="ridgeback_yellow"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.168" rpy="0 0 0"/>
+      <geometry><box size="0.96 0.793 0.276"/></geometry>
+    </collision>
+  </link>
+  <joint name="ridgeback_arm_mount" type="fixed">
+    <parent link="ridgeback_base_link"/>
+    <child link="base_link"/>
+    <origin xyz="0.28 0 0.306" rpy="0 0 0"/>
+  </joint>
+  <!-- UR base_link (ROS convention): x points away from the cable, opposite UR's 'Base' -->
+  <link name="base_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
+  </link>
+  <joint name="base_link-base_link_inertia" type="fixed">
+    <parent link="base_link"/>
+    <child link="base_link_inertia"/>
+    <origin xyz="0 0 0" rpy="0 0 3.141592654"/>
+  </joint>
+  <!-- base: 4.0 kg (UR flags it 'might be incorrect'), cylinder r 0.06 l 0.05 inertia -->
+  <link name="base_link_inertia">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="4"/>
+      <inertia ixx="0.0044333" ixy="0" ixz="0" iyy="0.0044333" iyz="0" izz="0.0072"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0.045" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.075" length="0.09"/></geometry>
+      <material name="ur_grey"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.045" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.075" length="0.09"/></geometry>
+    </collision>
+  </link>
+  <joint name="base_link-base_fixed_joint" type="fixed">
+    <parent link="base_link"/>
+    <child link="base"/>
+    <origin xyz="0 0 0" rpy="0 0 3.141592654"/>
+  </joint>
+  <!-- UR's 'Base' frame (the DH base) -->
+  <link name="base">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
+  </link>
+  <joint name="shoulder_pan_joint" type="revolute">
+    <parent link="base_link_inertia"/>
+    <child link="shoulder_link"/>
+    <origin xyz="0 0 0.1625" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-6.283185307" upper="6.283185307" effort="150" velocity="3.141592654"/>
+  </joint>
+  <link name="shoulder_link">
+    <inertial>
+      <origin xyz="0 -0.00193 -0.02561" rpy="1.570796327 0 0"/>
+      <mass value="3.761"/>
+      <inertia ixx="0.0070021" ixy="7.3e-07" ixz="-1.053e-05" iyy="0.00648091" iyz="0.00049994" izz="0.00657286"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 -0.005" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.062" length="0.13"/></geometry>
+      <material name="ur_blue"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.005" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.062" length="0.13"/></geometry>
+    </collision>
+  </link>
+  <joint name="shoulder_lift_joint" type="revolute">
+    <parent link="shoulder_link"/>
+    <child link="upper_arm_link"/>
+    <origin xyz="0 0 0" rpy="1.570796327 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-6.283185307" upper="6.283185307" effort="150" velocity="3.141592654"/>
+  </joint>
+  <link name="upper_arm_link">
+    <inertial>
+      <origin xyz="-0.2125 0 0.11336" rpy="0 0 0"/>
+      <mass value="8.058"/>
+      <inertia ixx="0.01505885" ixy="-5.4e-05" ixz="5.63e-06" iyy="0.33388086" iyz="-1.81e-06" izz="0.33247207"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0.085" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.062" length="0.17"/></geometry>
+      <material name="ur_blue"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.085" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.062" length="0.17"/></geometry>
+    </collision>
+    <visual>
+      <origin xyz="-0.2125 0 0.125" rpy="0 1.570796327 0"/>
+      <geometry><cylinder radius="0.046" length="0.3"/></geometry>
+      <material name="ur_grey"/>
+    </visual>
+    <collision>
+      <origin xyz="-0.2125 0 0.125" rpy="0 1.570796327 0"/>
+      <geometry><cylinder radius="0.046" length="0.3"/></geometry>
+    </collision>
+    <visual>
+      <origin xyz="-0.425 0 0.11" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.12"/></geometry>
+      <material name="ur_blue"/>
+    </visual>
+    <collision>
+      <origin xyz="-0.425 0 0.11" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.12"/></geometry>
+    </collision>
+  </link>
+  <joint name="elbow_joint" type="revolute">
+    <parent link="upper_arm_link"/>
+    <child link="forearm_link"/>
+    <origin xyz="-0.425 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3.141592654" upper="3.141592654" effort="150" velocity="3.141592654"/>
+  </joint>
+  <link name="forearm_link">
+    <inertial>
+      <origin xyz="-0.2422 0 0.0265" rpy="0 0 0"/>
+      <mass value="2.846"/>
+      <inertia ixx="0.00399632" ixy="-1.365e-05" ixz="0.00137272" iyy="0.07879254" iyz="-6.6e-06" izz="0.0784851"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.1"/></geometry>
+      <material name="ur_blue"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.1"/></geometry>
+    </collision>
+    <visual>
+      <origin xyz="-0.2011 0 0.02" rpy="0 1.570796327 0"/>
+      <geometry><cylinder radius="0.038" length="0.29"/></geometry>
+      <material name="ur_grey"/>
+    </visual>
+    <collision>
+      <origin xyz="-0.2011 0 0.02" rpy="0 1.570796327 0"/>
+      <geometry><cylinder radius="0.038" length="0.29"/></geometry>
+    </collision>
+  </link>
+  <joint name="wrist_1_joint" type="revolute">
+    <parent link="forearm_link"/>
+    <child link="wrist_1_link"/>
+    <origin xyz="-0.3922 0 0.1333" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-6.283185307" upper="6.283185307" effort="28" velocity="3.141592654"/>
+  </joint>
+  <link name="wrist_1_link">
+    <inertial>
+      <origin xyz="0 -0.01634 -0.0018" rpy="1.570796327 0 0"/>
+      <mass value="1.37"/>
+      <inertia ixx="0.00165491" ixy="-2.82e-06" ixz="-4.38e-06" iyy="0.00135962" iyz="0.00010157" izz="0.00126279"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 -0.01" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.11"/></geometry>
+      <material name="ur_blue"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.01" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.11"/></geometry>
+    </collision>
+  </link>
+  <joint name="wrist_2_joint" type="revolute">
+    <parent link="wrist_1_link"/>
+    <child link="wrist_2_link"/>
+    <origin xyz="0 -0.0997 0" rpy="1.570796327 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-6.283185307" upper="6.283185307" effort="28" velocity="3.141592654"/>
+  </joint>
+  <link name="wrist_2_link">
+    <inertial>
+      <origin xyz="0 0.01634 -0.0018" rpy="-1.570796327 0 0"/>
+      <mass value="1.3"/>
+      <inertia ixx="0.00135617" ixy="-2.74e-06" ixz="4.44e-06" iyy="0.00127827" iyz="-5.048e-05" izz="0.00096614"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 -0.005" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
+      <material name="ur_blue"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.005" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
+    </collision>
+  </link>
+  <joint name="wrist_3_joint" type="revolute">
+    <parent link="wrist_2_link"/>
+    <child link="wrist_3_link"/>
+    <origin xyz="0 0.0996 0" rpy="1.570796327 3.141592654 3.141592654"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-6.283185307" upper="6.283185307" effort="28" velocity="3.141592654"/>
+  </joint>
+  <link name="wrist_3_link">
+    <inertial>
+      <origin xyz="0 0 -0.001159" rpy="0 0 0"/>
+      <mass value="0.365"/>
+      <inertia ixx="0.00018694" ixy="6e-08" ixz="-1.7e-07" iyy="0.00018908" iyz="-9.2e-07" izz="0.00025756"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 -0.015" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.03"/></geometry>
+      <material name="ur_grey"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.015" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.03"/></geometry>
+    </collision>
+  </link>
+  <joint name="wrist_3-flange" type="fixed">
+    <parent link="wrist_3_link"/>
+    <child link="flange"/>
+    <origin xyz="0 0 0" rpy="0 -1.570796327 -1.570796327"/>
+  </joint>
+  <link name="flange">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
+  </link>
+  <joint name="flange-tool0" type="fixed">
+    <parent link="flange"/>
+    <child link="tool0"/>
+    <origin xyz="0 0 0" rpy="1.570796327 0 1.570796327"/>
+  </joint>
+  <!-- tool0: z out of the flange (the Hand-E mounts here) -->
+  <link name="tool0">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
+  </link>
+  <joint name="tool0-hande_coupler" type="fixed">
+    <parent link="tool0"/>
+    <child link="hande_coupler"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+  </joint>
+  <!-- Hand-E coupler: 0.119 kg, 11 mm [S] -->
+  <link name="hande_coupler">
+    <inertial>
+      <origin xyz="0 0 0.0055" rpy="0 0 0"/>
+      <mass value="0.119"/>
+      <inertia ixx="4.303585417e-05" ixy="0" ixz="0" iyy="4.303585417e-05" iyz="0" izz="8.3671875e-05"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0.0055" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0375" length="0.011"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.0055" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0375" length="0.011"/></geometry>
+    </collision>
+  </link>
+  <joint name="hande_coupler-hande_body" type="fixed">
+    <parent link="hande_coupler"/>
+    <child link="hande_body"/>
+    <origin xyz="0 0 0.011" rpy="0 0 0"/>
+  </joint>
+  <!-- Hand-E body: 0.864 kg, CoM 46 mm above the mounting face, 99 mm to the finger joints [S]; inertia of a solid cylinder [chosen] -->
+  <link name="hande_body">
+    <inertial>
+      <origin xyz="0 0 0.046" rpy="0 0 0"/>
+      <mass value="0.864"/>
+      <inertia ixx="0.001009422" ixy="0" ixz="0" iyy="0.001009422" iyz="0" izz="0.0006075"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0.0495" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0375" length="0.099"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.0495" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0375" length="0.099"/></geometry>
+    </collision>
+  </link>
+  <joint name="hande_left_finger_joint" type="prismatic">
+    <parent link="hande_body"/>
+    <child link="hande_left_finger"/>
+    <origin xyz="0 0 0.099" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="0" upper="0.025" effort="185" velocity="0.15"/>
+  </joint>
+  <!-- left finger: 0.038 kg [S]; 11 x 21 mm pad, tip 0.1455 m from the gripper base; polyurethane pad on glass: friction 1.0 [chosen] -->
+  <link name="hande_left_finger">
+    <inertial>
+      <origin xyz="0.0205 0 0.02325" rpy="0 0 0"/>
+      <mass value="0.038"/>
+      <inertia ixx="8.243625e-06" ixy="0" ixz="0" iyy="7.230291667e-06" iyz="0" izz="1.779666667e-06"/>
+    </inertial>
+    <visual>
+      <origin xyz="0.0205 0 0.02325" rpy="0 0 0"/>
+      <geometry><box size="0.011 0.021 0.0465"/></geometry>
+      <material name="pad"/>
+    </visual>
+    <collision>
+      <origin xyz="0.0205 0 0.02325" rpy="0 0 0"/>
+      <geometry><box size="0.011 0.021 0.0465"/></geometry>
+    </collision>
+    <contact>
+      <lateral_friction value="1.0"/>
+      <spinning_friction value="0.003"/>
+      <rolling_friction value="0.0"/>
+      <friction_anchor/>
+    </contact>
+  </link>
+  <joint name="hande_right_finger_joint" type="prismatic">
+    <parent link="hande_body"/>
+    <child link="hande_right_finger"/>
+    <origin xyz="0 0 0.099" rpy="0 0 0"/>
+    <axis xyz="-1 0 0"/>
+    <limit lower="0" upper="0.025" effort="185" velocity="0.15"/>
+  </joint>
+  <!-- right finger: 0.038 kg [S]; 11 x 21 mm pad, tip 0.1455 m from the gripper base; polyurethane pad on glass: friction 1.0 [chosen] -->
+  <link name="hande_right_finger">
+    <inertial>
+      <origin xyz="-0.0205 0 0.02325" rpy="0 0 0"/>
+      <mass value="0.038"/>
+      <inertia ixx="8.243625e-06" ixy="0" ixz="0" iyy="7.230291667e-06" iyz="0" izz="1.779666667e-06"/>
+    </inertial>
+    <visual>
+      <origin xyz="-0.0205 0 0.02325" rpy="0 0 0"/>
+      <geometry><box size="0.011 0.021 0.0465"/></geometry>
+      <material name="pad"/>
+    </visual>
+    <collision>
+      <origin xyz="-0.0205 0 0.02325" rpy="0 0 0"/>
+      <geometry><box size="0.011 0.021 0.0465"/></geometry>
+    </collision>
+    <contact>
+      <lateral_friction value="1.0"/>
+      <spinning_friction value="0.003"/>
+      <rolling_friction value="0.0"/>
+      <friction_anchor/>
+    </contact>
+  </link>
+  <joint name="tool0-hande_tcp" type="fixed">
+    <parent link="tool0"/>
+    <child link="hande_tcp"/>
+    <origin xyz="0 0 0.1355" rpy="0 0 0"/>
+  </joint>
+  <!-- TCP: between the fingertips, at the pads' centre (135.5 mm from the flange) -->
+  <link name="hande_tcp">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
+  </link>
+</robot>

@@ -1,0 +1,125 @@
+"""The controller's model of the arm: Pinocchio, built from the same URDF as the plant.
+
+An immutable ``pin.Model`` and a scratch ``pin.Data`` (Pinocchio's split). The full model
+has the six UR5e joints and the Hand-E's two prismatic fingers; :class:`ArmModel` is the
+six-joint model the controllers and IK use, with the fingers locked at a given opening
+and, optionally, a grasped payload's mass and inertia added to the gripper.
+
+Frames: ``base_link`` (UR's ROS base), ``tool0`` (flange, z out), ``hande_tcp`` (between
+the finger pads). Poses returned as (position (3,), rotation (3, 3)) in the frame named by
+the caller's convention: world = the robot URDF's root (the Ridgeback's floor frame).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from executive.scene import ROBOT_URDF
+
+__all__ = ["Payload", "ArmModel", "full_model"]
+
+FINGER_OPEN = 0.025
+
+
+def full_model() -> pin.Model:
+    """The 8-DoF model (6 arm joints, 2 fingers) of the robot URDF, fixed base."""
+    return pin.buildModelFromUrdf(str(ROBOT_URDF))
+
+
+@dataclass(frozen=True, slots=True)
+class Payload:
+    """A rigid payload held by the gripper.
+
+    Attributes:
+        mass: kg.
+        com_tcp: centre of mass in the TCP frame (m), (3,).
+        inertia: rotational inertia about the CoM in TCP axes (kg·m²), (3, 3).
+    """
+
+    mass: float
+    com_tcp: tuple[float, float, float]
+    inertia: tuple[tuple[float, float, float], ...]
+
+
+class ArmModel:
+    """Six-joint UR5e + Hand-E dynamics and kinematics from Pinocchio.
+
+    Args:
+        finger_opening: where the locked finger joints sit (m per finger).
+        payload: a grasped object's inertia added to the last joint (``None``: nothing held).
+        base_xyz, base_yaw: where the robot's root stands in the world (m, rad).
+    """
+
+    def __init__(self, *, finger_opening: float = FINGER_OPEN, payload: Payload | None = None,
+                 base_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0), base_yaw: float = 0.0) -> None:
+        full = full_model()
+        q_lock = pin.neutral(full)
+        lock = []
+        for name in ("hande_left_finger_joint", "hande_right_finger_joint"):
+            jid = full.getJointId(name)
+            q_lock[full.joints[jid].idx_q] = finger_opening
+            lock.append(jid)
+        model = pin.buildReducedModel(full, lock, q_lock)
+        self.tcp_frame = model.getFrameId("hande_tcp")
+        self.tool0_frame = model.getFrameId("tool0")
+        self.base_frame = model.getFrameId("base_link")
+        if payload is not None:
+            f = model.frames[self.tcp_frame]
+            I = pin.Inertia(payload.mass, np.array(payload.com_tcp), np.array(payload.inertia))
+            model.inertias[f.parentJoint] += f.placement.act(I)
+        c, s = np.cos(base_yaw), np.sin(base_yaw)
+        X = pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array(base_xyz, dtype=float))
+        # the robot's root is fixed to the universe: move its placement to the base pose
+        for jid in range(1, model.njoints):
+            if model.parents[jid] == 0:
+                model.jointPlacements[jid] = X * model.jointPlacements[jid]
+        for fid in range(model.nframes):
+            if model.frames[fid].parentJoint == 0:
+                model.frames[fid].placement = X * model.frames[fid].placement
+        self.model: pin.Model = model
+        self.data: pin.Data = model.createData()
+        self.payload = payload
+        self.nq = model.nq
+
+    # -------------------------------------------------------------- kinematics
+    def fk(self, q: np.ndarray, frame: str = "hande_tcp") -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) and rotation (3, 3) of a frame at ``q`` (rad, (6,))."""
+        fid = self.model.getFrameId(frame)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        X = self.data.oMf[fid]
+        return X.translation.copy(), X.rotation.copy()
+
+    def tcp_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """TCP Jacobian (6, 6), rows (v, ω) in world axes at the TCP origin (LOCAL_WORLD_ALIGNED)."""
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        return pin.getFrameJacobian(self.model, self.data, self.tcp_frame, pin.LOCAL_WORLD_ALIGNED)
+
+    def frame_jacobian(self, q: np.ndarray, frame: str, ref: pin.ReferenceFrame = pin.LOCAL_WORLD_ALIGNED) -> np.ndarray:
+        """Jacobian (6, 6) of any frame (rows v, ω)."""
+        return pin.computeFrameJacobian(self.model, self.data, q, self.model.getFrameId(frame), ref)
+
+    # -------------------------------------------------------------- dynamics
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia M(q), (6, 6), symmetric positive definite (kg·m²)."""
+        M = pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def nonlinear_effects(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """C(q, q̇)·q̇ + G(q), (6,) (N·m)."""
+        return pin.nonLinearEffects(self.model, self.data, q, qd).copy()
+
+    def coriolis(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """C(q, q̇)·q̇, (6,) (N·m)."""
+        return self.nonlinear_effects(q, qd) - self.gravity(q)
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """G(q), (6,) (N·m)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """τ = M(q) q̈ + C(q, q̇) q̇ + G(q), (6,) (N·m)."""
+        return pin.rnea(self.model, self.data, q, qd, qdd).copy()

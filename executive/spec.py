@@ -1,0 +1,338 @@
+"""Strict task-file loading: YAML → validated, frozen specification objects.
+
+Every task file is read with a YAML loader that knows only YAML 1.2's booleans
+(``true``/``false``): YAML 1.1's ``on/off/yes/no`` stay strings, so ``gripper: off`` can
+never turn silently into ``False``. The document is then validated by pydantic models that
+forbid unknown keys, take no coercions (``strict``) and are frozen. Any error becomes one
+:class:`~executive.errors.SpecError` whose message names the file and the key path::
+
+    tasks/bad.yaml: scene.holder.clearance: must be > 0 m, got -0.002
+
+Units are SI throughout (m, kg, s, N, rad). Sections are added here as the executive grows;
+the schema is documented in ``docs/task_schema.md``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from pathlib import Path
+from typing import Annotated, Any, Self
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from executive.errors import SpecError
+
+__all__ = [
+    "Frozen",
+    "Vec2",
+    "Vec3",
+    "BenchSpec",
+    "StationSpec",
+    "SashSpec",
+    "VesselSpec",
+    "HolderSpec",
+    "BoxObstacleSpec",
+    "RobotSpec",
+    "GripperSpec",
+    "SimSpec",
+    "SceneSpec",
+    "load_yaml",
+    "validate",
+]
+
+
+class Frozen(BaseModel):
+    """Base of every spec object: strict types, unknown keys rejected, immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+PosFloat = Annotated[float, Field(gt=0)]
+NonNegFloat = Annotated[float, Field(ge=0)]
+Vec2 = tuple[float, float]
+Vec3 = tuple[float, float, float]
+
+
+class BenchSpec(Frozen):
+    """The lab bench the station, holder and ECMS machine stand on (world frame, m)."""
+
+    center_xy: Vec2
+    size_xy: tuple[PosFloat, PosFloat]
+    height: PosFloat  #: top surface above the floor
+
+
+class SashSpec(Frozen):
+    """The station's vertical sliding glass sash (a prismatic joint, positive = up).
+
+    Raising it at low speed takes ``friction + counterbalance_deficit`` newtons; lowering it
+    takes ``friction − counterbalance_deficit``. With ``friction > counterbalance_deficit``
+    it stays where it is left, as a counterbalanced sash does.
+    """
+
+    width: PosFloat = 0.58  #: glass width (m)
+    height: PosFloat = 0.36  #: glass height (m)
+    glass_thickness: PosFloat = 0.006  #: toughened glass (m)
+    mass: PosFloat = 3.6  #: glass (≈ 15 kg/m² for 6 mm) + bottom rail + handle (kg)
+    travel: PosFloat = 0.30  #: upper travel limit above closed (m)
+    friction: NonNegFloat = 6.0  #: Coulomb friction / stiction of the guides (N)
+    counterbalance_deficit: NonNegFloat = 2.0  #: weight the counterweight leaves unbalanced (N)
+    damping: NonNegFloat = 4.0  #: viscous damping of the guides (N·s/m)
+    max_operating_force: PosFloat = 22.2  #: design ceiling of the operating force (ADA §309.4) (N)
+    handle_length: PosFloat = 0.25  #: handle bar along the sash width (m)
+    handle_height: PosFloat = 0.040  #: bar extent gripped between the fingers (m)
+    handle_depth: PosFloat = 0.025  #: bar extent away from the glass (m)
+    handle_standoff: PosFloat = 0.030  #: gap between glass and bar (m)
+    handle_z: PosFloat = 0.05  #: bar centre above the glass's bottom edge (m)
+
+    @model_validator(mode="after")
+    def _handle_on_glass(self) -> Self:
+        if self.handle_length >= self.width:
+            raise ValueError(f"handle_length: must be < sash width {self.width} m, got {self.handle_length}")
+        return self
+
+
+class StationSpec(Frozen):
+    """The electrolyte mixing station: an enclosure on the bench with a sash in front.
+
+    ``front_xy`` is the centre of the front frame's plane at floor level; the enclosure
+    extends ``depth`` behind it along the station's +x (its yaw), the opening faces −x.
+    """
+
+    front_xy: Vec2
+    yaw: float = 0.0  #: rad, about world z
+    width: PosFloat = 0.60
+    depth: PosFloat = 0.45
+    height: PosFloat = 0.60
+    opening_height: PosFloat = 0.34  #: clear opening above the station floor (m)
+    wall: PosFloat = 0.02  #: panel thickness (m)
+    sash: SashSpec = SashSpec()
+
+
+class VesselSpec(Frozen):
+    """A 250 mL borosilicate beaker filled with electrolyte (dimensions chosen, see hardware.md).
+
+    ``xy`` is where its bottom centre stands on the station floor (world frame); upright.
+    """
+
+    xy: Vec2
+    radius: PosFloat = 0.035
+    height: PosFloat = 0.095
+    glass_mass: PosFloat = 0.12  #: empty beaker (kg)
+    fill_mass: NonNegFloat = 0.24  #: 200 mL of electrolyte at ≈ 1.2 g/mL (kg)
+    fill_height: NonNegFloat = 0.058  #: liquid column (m)
+    wall_thickness: PosFloat = 0.0018
+    friction: PosFloat = 0.9  #: lateral friction coefficient (PyBullet multiplies the pair's)
+
+    @model_validator(mode="after")
+    def _fits(self) -> Self:
+        if self.fill_height >= self.height:
+            raise ValueError(f"fill_height: must be < height {self.height} m, got {self.fill_height}")
+        return self
+
+    @property
+    def mass(self) -> float:
+        return self.glass_mass + self.fill_mass
+
+
+class HolderSpec(Frozen):
+    """A socket that takes the vessel, standing on the bench at ``xy`` (world frame)."""
+
+    xy: Vec2
+    clearance: PosFloat = 0.003  #: radial clearance between vessel and socket wall (m)
+    depth: PosFloat = 0.030  #: socket wall height above its floor (m)
+    wall: PosFloat = 0.006  #: socket wall thickness (m)
+    base_thickness: PosFloat = 0.010  #: plate under the socket floor (m)
+    segments: Annotated[int, Field(ge=8, le=64)] = 24  #: boxes that make the ring
+
+
+class BoxObstacleSpec(Frozen):
+    """A static box (the ECMS machine, a shelf …); ``xyz`` is its centre."""
+
+    xyz: Vec3
+    size: tuple[PosFloat, PosFloat, PosFloat]
+    yaw: float = 0.0
+
+
+class RobotSpec(Frozen):
+    """Where the Ridgeback stands and the arm's home configuration."""
+
+    base_xy: Vec2 = (0.0, 0.0)
+    base_yaw: float = 0.0
+    home: tuple[float, float, float, float, float, float]  #: UR5e joints, rad
+
+    @model_validator(mode="after")
+    def _home_in_limits(self) -> Self:
+        limits = (2 * math.pi,) * 2 + (math.pi,) + (2 * math.pi,) * 3
+        for i, (v, lim) in enumerate(zip(self.home, limits)):
+            if abs(v) > lim:
+                raise ValueError(f"home[{i}]: must be within ±{lim:.4f} rad, got {v}")
+        return self
+
+
+class GripperSpec(Frozen):
+    """Robotiq Hand-E as a force-limited position servo.
+
+    The default grip force, 40 N, is near the low end of the Hand-E's 20–185 N range: it
+    holds the 0.36 kg vessel with a friction margin > 8 at μ = 0.9 while staying far below
+    what thin borosilicate tolerates at a line contact.
+    """
+
+    grip_force: Annotated[float, Field(ge=20.0, le=185.0)] = 40.0  #: N per finger
+    speed: Annotated[float, Field(ge=0.020, le=0.150)] = 0.05  #: finger speed (m/s)
+
+
+class SimSpec(Frozen):
+    """Physics settings."""
+
+    time_step: Annotated[float, Field(gt=0, le=0.01)] = 0.001  #: s (1 kHz)
+    gravity: PosFloat = 9.81  #: m/s²
+    solver_iterations: Annotated[int, Field(ge=10, le=1000)] = 100
+    sleeping: bool = True  #: let resting free bodies sleep (speeds up the step)
+
+
+class SceneSpec(Frozen):
+    """Everything physical in the lab cell."""
+
+    bench: BenchSpec
+    station: StationSpec
+    vessel: VesselSpec
+    holder: HolderSpec
+    obstacles: dict[str, BoxObstacleSpec] = {}
+    robot: RobotSpec
+    gripper: GripperSpec = GripperSpec()
+
+    @model_validator(mode="after")
+    def _layout(self) -> Self:
+        st = self.station
+        c, s = math.cos(st.yaw), math.sin(st.yaw)
+        dx, dy = self.vessel.xy[0] - st.front_xy[0], self.vessel.xy[1] - st.front_xy[1]
+        lx, ly = c * dx + s * dy, -s * dx + c * dy  # vessel in the station frame
+        r = self.vessel.radius
+        if not (st.wall + r < lx < st.depth - st.wall - r and abs(ly) < st.width / 2 - st.wall - r):
+            raise ValueError(
+                f"vessel.xy: must stand inside the station (station-frame x {lx:.3f} m, y {ly:.3f} m)"
+            )
+        for name, xy in (("vessel.xy", self.vessel.xy), ("holder.xy", self.holder.xy)):
+            bx, by = self.bench.center_xy
+            sx, sy = self.bench.size_xy
+            if abs(xy[0] - bx) > sx / 2 or abs(xy[1] - by) > sy / 2:
+                raise ValueError(f"{name}: must lie on the bench, got ({xy[0]}, {xy[1]}) m")
+        return self
+
+
+# ----------------------------------------------------------------------------------------
+# YAML reading
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """SafeLoader with YAML 1.2 booleans only (``on/off/yes/no`` stay strings); no timestamps."""
+
+
+_StrictLoader.yaml_implicit_resolvers = {
+    k: [(tag, rx) for tag, rx in v if tag not in ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:timestamp")]
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.copy().items()
+}
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+
+
+def _no_duplicate_keys(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen: set = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark
+            )
+        seen.add(key)
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _no_duplicate_keys)
+
+
+def load_yaml(path: str | Path) -> tuple[Any, str]:
+    """Read a YAML file strictly. Returns ``(document, sha256 of the bytes)``.
+
+    Raises:
+        SpecError: the file is missing, unreadable, not YAML, or empty.
+    """
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise SpecError(str(p), "", f"cannot read the file ({exc.strerror})") from None
+    try:
+        doc = yaml.load(raw.decode("utf-8"), Loader=_StrictLoader)  # noqa: S506 - strict SafeLoader
+    except UnicodeDecodeError:
+        raise SpecError(str(p), "", "not UTF-8 text") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SpecError(str(p), "", f"not valid YAML: {problem}{where}") from None
+    if doc is None:
+        raise SpecError(str(p), "", "the file is empty")
+    return doc, hashlib.sha256(raw).hexdigest()
+
+
+def _format_loc(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _format_error(err: dict[str, Any]) -> tuple[str, str]:
+    """One pydantic error → (key path, human message)."""
+    loc = tuple(p for p in err["loc"] if p not in ("function-after",))
+    kind, msg, value = err["type"], err["msg"], err.get("input")
+    path = _format_loc(loc)
+    if kind == "extra_forbidden":
+        return path, "unknown key"
+    if kind == "missing":
+        return path, "required key is missing"
+    if kind == "greater_than":
+        return path, f"must be > {err['ctx']['gt']}, got {value!r}"
+    if kind == "greater_than_equal":
+        return path, f"must be ≥ {err['ctx']['ge']}, got {value!r}"
+    if kind == "less_than_equal":
+        return path, f"must be ≤ {err['ctx']['le']}, got {value!r}"
+    if kind == "less_than":
+        return path, f"must be < {err['ctx']['lt']}, got {value!r}"
+    if kind == "value_error":
+        # our validators write "key: message" — fold the key into the path
+        text = msg.removeprefix("Value error, ")
+        if ": " in text:
+            sub, text = text.split(": ", 1)
+            path = f"{path}.{sub}" if path else sub
+        return path, text
+    if kind.endswith("_type") or kind in ("tuple_type", "list_type", "dict_type", "model_type"):
+        return path, f"{msg.lower().rstrip('.')}, got {type(value).__name__} {value!r}"
+    return path, f"{msg.rstrip('.')}, got {value!r}"
+
+
+def validate(model: type[Frozen], doc: Any, source: str) -> Frozen:
+    """Validate a parsed document against ``model``; the first error becomes a SpecError.
+
+    Validation runs in pydantic's strict JSON mode: a YAML list fills a tuple, an integer
+    fills a float (``1`` for ``1.0``), and nothing else is coerced (``"1.5"`` is not a float,
+    ``off`` is not a bool).
+    """
+    try:
+        text = json.dumps(doc, allow_nan=True)
+    except (TypeError, ValueError) as exc:
+        raise SpecError(source, "", f"unsupported YAML value ({exc})") from None
+    try:
+        return model.model_validate_json(text, strict=True)
+    except ValidationError as exc:
+        path, message = _format_error(exc.errors()[0])
+        raise SpecError(source, path, message) from None

@@ -1,0 +1,369 @@
+"""The physics world: the only module that imports PyBullet.
+
+Builds the lab cell from a :class:`~executive.scene.SceneLayout`, drives the UR5e's six
+joints by torque only (PyBullet's default velocity motors disabled, commands saturated at
+the UR5e's joint torque limits), runs the Hand-E as a force-limited position servo, and
+reads back what a real cell's sensors and a careful observer would: joint states, the TCP
+pose, object poses and velocities, the sash position, contact forces between named bodies.
+
+What is physical here:
+* The grasp is finger friction: no constraint ever attaches the vessel to the gripper.
+* The sash is a prismatic joint. Its guides' Coulomb friction/stiction is a zero-velocity
+  motor whose force is capped at the configured friction (the constraint-solver way to get
+  stiction), its counterweight an upward force applied every step (sash weight minus the
+  configured deficit), its viscous damping the URDF's joint damping.
+* Nothing is teleported once a task runs: :meth:`World.reset_arm` exists for setting up a
+  scene before the clock starts and refuses once it has.
+
+Where the plant may differ from the controller's model (as a real robot does), the knobs
+live here: link-mass scaling and joint friction, applied to PyBullet only.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time as _time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from executive.errors import SimulatorError
+from executive.image import write_png
+from executive.scene import SceneLayout
+from executive.spec import SimSpec
+
+__all__ = [
+    "ARM_JOINTS",
+    "FINGER_JOINTS",
+    "TORQUE_LIMITS",
+    "VELOCITY_LIMITS",
+    "POSITION_LIMITS",
+    "Contact",
+    "World",
+]
+
+ARM_JOINTS = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
+FINGER_JOINTS = ("hande_left_finger_joint", "hande_right_finger_joint")
+#: UR5e joint torque limits (N·m), config/ur5e/joint_limits.yaml.
+TORQUE_LIMITS = np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0])
+#: UR5e joint velocity limits (rad/s).
+VELOCITY_LIMITS = np.full(6, math.pi)
+#: UR5e joint position limits (rad): ±2π, the elbow ±π.
+POSITION_LIMITS = np.array([2 * math.pi, 2 * math.pi, math.pi, 2 * math.pi, 2 * math.pi, 2 * math.pi])
+FINGER_OPEN = 0.025  #: Hand-E finger travel, fully open (m per finger)
+TCP_LINK = "hande_tcp"
+
+
+@dataclass(frozen=True, slots=True)
+class Contact:
+    """One contact point between two bodies (world frame, SI)."""
+
+    body_a: str
+    link_a: str
+    body_b: str
+    link_b: str
+    position: np.ndarray  #: on body A, (3,)
+    normal: np.ndarray  #: from B towards A, (3,)
+    normal_force: float  #: N
+    friction_force: np.ndarray  #: lateral friction force vector, (3,), N
+
+
+class World:
+    """The simulated lab cell.
+
+    Args:
+        layout: scene geometry from :func:`executive.scene.build_scene`.
+        sim: physics settings (time step, gravity, solver).
+        gui: open PyBullet's GUI (needs a display) and pace the simulation to real time.
+        connect_direct: keep a DIRECT connection even when ``gui`` is set; exercises the GUI
+            code path (camera, pacing) headless, for tests.
+    """
+
+    def __init__(self, layout: SceneLayout, sim: SimSpec, *, gui: bool = False, connect_direct: bool = False) -> None:
+        self.layout = layout
+        self.sim = sim
+        self.gui = gui
+        if gui and not connect_direct and not os.environ.get("DISPLAY"):
+            raise SimulatorError("--gui needs a display (DISPLAY is not set); run without --gui for headless DIRECT mode")
+        mode = pb.GUI if gui and not connect_direct else pb.DIRECT
+        self._c = pb.connect(mode)
+        if self._c < 0:
+            raise SimulatorError("could not connect to the PyBullet physics server")
+        self._p = _Client(self._c)
+        p = self._p
+        p.resetSimulation()
+        p.setGravity(0.0, 0.0, -sim.gravity)
+        p.setPhysicsEngineParameter(fixedTimeStep=sim.time_step, numSolverIterations=sim.solver_iterations, numSubSteps=0)
+        self.dt = sim.time_step
+        self._t = 0.0
+        self._started = False
+        self._wall0: float | None = None
+        if gui:
+            p.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0)
+            p.configureDebugVisualizer(pb.COV_ENABLE_SHADOWS, 1)
+            p.resetDebugVisualizerCamera(cameraDistance=2.0, cameraYaw=60.0, cameraPitch=-25.0, cameraTargetPosition=[0.6, -0.1, 0.7])
+
+        self._ids: dict[str, int] = {}
+        self._links: dict[str, dict[str, int]] = {}
+        self._names_by_id: dict[int, str] = {}
+        for body in layout.bodies.values():
+            quat = pb.getQuaternionFromEuler((0.0, 0.0, body.yaw))
+            flags = pb.URDF_USE_INERTIA_FROM_FILE
+            try:
+                uid = p.loadURDF(str(body.urdf), body.xyz, quat, useFixedBase=body.fixed, flags=flags)
+            except pb.error as exc:
+                raise SimulatorError(f"PyBullet could not load {body.urdf}: {exc}") from None
+            self._ids[body.name] = uid
+            self._names_by_id[uid] = body.name
+            links = {p.getBodyInfo(uid)[0].decode(): -1}
+            for j in range(p.getNumJoints(uid)):
+                info = p.getJointInfo(uid, j)
+                links[info[12].decode()] = j
+            self._links[body.name] = links
+        self.robot = self._ids["robot"]
+        # base inertial frames: PyBullet's base pose is the CoM's; keep the offset to the URDF frame
+        self._com_offset = {uid: np.array(p.getDynamicsInfo(uid, -1)[3]) for uid in self._ids.values()}
+        self._joint_index = {p.getJointInfo(self.robot, j)[1].decode(): j for j in range(p.getNumJoints(self.robot))}
+        self.arm = [self._joint_index[n] for n in ARM_JOINTS]
+        self.fingers = [self._joint_index[n] for n in FINGER_JOINTS]
+        self.tcp = self._links["robot"][TCP_LINK]
+
+        # Torque control: switch off the default velocity motors that would fight it.
+        p.setJointMotorControlArray(self.robot, self.arm, pb.VELOCITY_CONTROL, forces=[0.0] * 6)
+        # Sash: friction as a capped zero-velocity motor; counterweight applied in step().
+        self.station = self._ids["station"]
+        self._sash = self._links["station"]["sash"]
+        sash = layout.spec.station.sash
+        p.setJointMotorControl2(self.station, self._sash, pb.VELOCITY_CONTROL, targetVelocity=0.0, force=sash.friction)
+        self._counterweight = sash.mass * sim.gravity - sash.counterbalance_deficit
+        p.changeDynamics(self.station, self._sash, linearDamping=0.0, angularDamping=0.0, jointDamping=sash.damping)
+        self.vessel = self._ids["vessel"]
+        if sim.sleeping:
+            p.changeDynamics(self.vessel, -1, activationState=pb.ACTIVATION_STATE_ENABLE_SLEEPING)
+        for uid in self._ids.values():  # PyBullet's default 0.04 linear damping is not in any model
+            for link in range(-1, p.getNumJoints(uid)):
+                p.changeDynamics(uid, link, linearDamping=0.0, angularDamping=0.0)
+
+        self._tau_limit = TORQUE_LIMITS.copy()
+        self._viscous = np.zeros(6)
+        self._coulomb = np.zeros(6)
+        self._ext: list[tuple[int, int, np.ndarray, np.ndarray]] = []
+        self.last_tau = np.zeros(6)  #: torque actually applied in the last step (after saturation), N·m
+        self.saturated = np.zeros(6, dtype=bool)  #: which joints saturated in the last step
+
+        home = layout.spec.robot.home
+        self.reset_arm(np.array(home))
+        g = layout.spec.gripper
+        self.grip_force = g.grip_force
+        self.finger_speed = g.speed
+        for j in self.fingers:
+            p.resetJointState(self.robot, j, FINGER_OPEN)
+        self.set_gripper(FINGER_OPEN)
+
+    # ------------------------------------------------------------------ lifecycle
+    def close(self) -> None:
+        """Disconnect from the physics server (idempotent)."""
+        if self._c >= 0:
+            try:
+                pb.disconnect(physicsClientId=self._c)
+            except pb.error:
+                pass
+            self._c = -1
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the first step (s)."""
+        return self._t
+
+    def body_id(self, name: str) -> int:
+        return self._ids[name]
+
+    def link_index(self, body: str, link: str) -> int:
+        return self._links[body][link]
+
+    # ------------------------------------------------------------------ setup-only
+    def reset_arm(self, q: np.ndarray) -> None:
+        """Place the arm at ``q`` (rad, (6,)) at rest. Only before the first step: no teleporting."""
+        if self._started:
+            raise SimulatorError("reset_arm after the simulation started would teleport the robot")
+        for j, v in zip(self.arm, np.asarray(q, dtype=float)):
+            self._p.resetJointState(self.robot, j, float(v), 0.0)
+
+    # ------------------------------------------------------------------ plant knobs
+    def set_joint_friction(self, viscous: np.ndarray, coulomb: np.ndarray) -> None:
+        """Joint friction of the plant (not of any model): τ_f = −b·q̇ − τ_c·tanh(q̇ / 1e-3 rad/s)."""
+        self._viscous = np.asarray(viscous, dtype=float).reshape(6)
+        self._coulomb = np.asarray(coulomb, dtype=float).reshape(6)
+
+    def scale_link_masses(self, scale: float, links: tuple[str, ...] = ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link")) -> None:
+        """Scale the plant's link masses and inertias by ``scale`` (CoMs unchanged)."""
+        for name in links:
+            li = self._links["robot"][name]
+            info = self._p.getDynamicsInfo(self.robot, li)
+            self._p.changeDynamics(self.robot, li, mass=info[0] * scale, localInertiaDiagonal=[v * scale for v in info[2]])
+
+    def apply_external_force(self, body: str, link: str, force_W: np.ndarray, point_W: np.ndarray | None = None) -> None:
+        """Apply a force (N, world frame) at a point (world frame; default the link origin) during the next step only."""
+        uid = self._ids[body]
+        li = self._links[body][link]
+        if point_W is None:
+            point_W = self.link_pose(body, link)[0]
+        self._ext.append((uid, li, np.asarray(force_W, float), np.asarray(point_W, float)))
+
+    # ------------------------------------------------------------------ actuation
+    def set_gripper(self, opening: float, force: float | None = None) -> None:
+        """Command each finger to ``opening`` metres (0 = closed, 0.025 = open), force-limited.
+
+        Closing onto an object, the servo stalls against it and squeezes with ``force``
+        (N per finger, default the scene's grip force): Hand-E's force-limited behaviour.
+        """
+        f = self.grip_force if force is None else float(force)
+        target = float(np.clip(opening, 0.0, FINGER_OPEN))
+        for j in self.fingers:
+            self._p.setJointMotorControl2(self.robot, j, pb.POSITION_CONTROL, targetPosition=target, force=f,
+                                          maxVelocity=self.finger_speed, positionGain=0.05)
+
+    def step(self, tau: np.ndarray) -> None:
+        """Apply arm torques (N·m, (6,), saturated at the UR5e limits) and advance one time step."""
+        if self._wall0 is None:
+            self._wall0 = _time.perf_counter()
+        self._started = True
+        tau = np.asarray(tau, dtype=float)
+        if not np.all(np.isfinite(tau)):
+            raise SimulatorError(f"non-finite torque command {tau}")
+        applied = np.clip(tau, -self._tau_limit, self._tau_limit)
+        self.saturated = np.abs(tau) >= self._tau_limit
+        self.last_tau = applied
+        if self._viscous.any() or self._coulomb.any():
+            qd = np.array([s[1] for s in self._p.getJointStates(self.robot, self.arm)])
+            applied = applied - self._viscous * qd - self._coulomb * np.tanh(qd / 1e-3)
+        p = self._p
+        p.setJointMotorControlArray(self.robot, self.arm, pb.TORQUE_CONTROL, forces=applied.tolist())
+        p.applyExternalForce(self.station, self._sash, (0.0, 0.0, self._counterweight), (0.0, 0.0, 0.0), pb.LINK_FRAME)
+        for uid, li, f, x in self._ext:
+            p.applyExternalForce(uid, li, f.tolist(), x.tolist(), pb.WORLD_FRAME)
+        self._ext.clear()
+        p.stepSimulation()
+        self._t += self.dt
+        if self.gui:
+            lag = self._wall0 + self._t - _time.perf_counter()
+            if lag > 0:
+                _time.sleep(lag)
+
+    # ------------------------------------------------------------------ sensing
+    def arm_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions (rad) and velocities (rad/s), each (6,)."""
+        s = self._p.getJointStates(self.robot, self.arm)
+        return np.array([x[0] for x in s]), np.array([x[1] for x in s])
+
+    def finger_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Finger positions (m, 0 closed … 0.025 open) and their servo forces (N), each (2,)."""
+        s = self._p.getJointStates(self.robot, self.fingers)
+        return np.array([x[0] for x in s]), np.array([abs(x[3]) for x in s])
+
+    def link_pose(self, body: str, link: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) and rotation matrix (3, 3) of a link frame (the URDF link frame)."""
+        uid, li = self._ids[body], self._links[body][link]
+        if li == -1:
+            pos, quat = self._p.getBasePositionAndOrientation(uid)
+        else:
+            st = self._p.getLinkState(uid, li, computeForwardKinematics=True)
+            pos, quat = st[4], st[5]
+        return np.array(pos), np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
+
+    def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """TCP position (3,) and rotation (3, 3) in the world frame."""
+        return self.link_pose("robot", TCP_LINK)
+
+    def body_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Pose of a body's URDF base frame (not its centre of mass): position (3,), rotation (3, 3)."""
+        uid = self._ids[name]
+        pos, quat = self._p.getBasePositionAndOrientation(uid)  # PyBullet reports the CoM frame
+        R = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        return np.array(pos) - R @ self._com_offset[uid], R
+
+    def body_velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Base linear velocity (m/s, at the centre of mass) and angular velocity (rad/s), world frame."""
+        v, w = self._p.getBaseVelocity(self._ids[name])
+        return np.array(v), np.array(w)
+
+    def sash_state(self) -> tuple[float, float]:
+        """Sash opening above closed (m) and its velocity (m/s)."""
+        s = self._p.getJointState(self.station, self._sash)
+        return float(s[0]), float(s[1])
+
+    def contacts(self, body_a: str, body_b: str | None = None, *, link_a: str | None = None) -> list[Contact]:
+        """Contact points of ``body_a`` (optionally one of its links) with ``body_b`` (or anything)."""
+        kw: dict = {"bodyA": self._ids[body_a]}
+        if body_b is not None:
+            kw["bodyB"] = self._ids[body_b]
+        if link_a is not None:
+            kw["linkIndexA"] = self._links[body_a][link_a]
+        out = []
+        for c in self._p.getContactPoints(**kw):
+            nb = self._names_by_id.get(c[2], str(c[2]))
+            out.append(Contact(
+                body_a=body_a, link_a=self._link_name(body_a, c[3]), body_b=nb, link_b=self._link_name(nb, c[4]),
+                position=np.array(c[5]), normal=-np.array(c[7]), normal_force=float(c[9]),
+                friction_force=c[10] * np.array(c[11]) + c[12] * np.array(c[13]),
+            ))
+        return out
+
+    def contact_force(self, body_a: str, body_b: str | None = None, *, link_a: str | None = None) -> float:
+        """Sum of normal contact forces (N) between two named bodies (or ``body_a`` and anything)."""
+        return float(sum(c.normal_force for c in self.contacts(body_a, body_b, link_a=link_a)))
+
+    def _link_name(self, body: str, index: int) -> str:
+        links = self._links.get(body)
+        if links is None:
+            return str(index)
+        for n, i in links.items():
+            if i == index:
+                return n
+        return str(index)
+
+    # ------------------------------------------------------------------ images
+    def render(self, path: str | Path | None = None, *, width: int = 640, height: int = 480,
+               target: tuple[float, float, float] = (0.65, -0.12, 0.75), distance: float = 1.9,
+               yaw: float = 235.0, pitch: float = -28.0, fov: float = 50.0) -> np.ndarray:
+        """Render the scene headless with TinyRenderer; returns RGB (H, W, 3) uint8, writes a PNG if ``path``."""
+        view = pb.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2)
+        proj = pb.computeProjectionMatrixFOV(fov, width / height, 0.05, 10.0)
+        _, _, rgba, _, _ = self._p.getCameraImage(width, height, view, proj, renderer=pb.ER_TINY_RENDERER,
+                                                 lightDirection=[1.0, 1.0, 2.0], shadow=1)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+        if path is not None:
+            write_png(path, rgb)
+        return rgb
+
+
+class _Client:
+    """Binds ``physicsClientId`` to every PyBullet call, so worlds never share state."""
+
+    def __init__(self, cid: int) -> None:
+        self._cid = cid
+
+    def __getattr__(self, name: str):
+        fn = getattr(pb, name)
+        cid = self._cid
+
+        def call(*args, **kwargs):
+            return fn(*args, physicsClientId=cid, **kwargs)
+
+        return call
