@@ -82,16 +82,19 @@ class SashSpec(Frozen):
     counterbalance_deficit: NonNegFloat = 2.0  #: weight the counterweight leaves unbalanced (N)
     damping: NonNegFloat = 4.0  #: viscous damping of the guides (N·s/m)
     max_operating_force: PosFloat = 22.2  #: design ceiling of the operating force (ADA §309.4) (N)
-    handle_length: PosFloat = 0.25  #: handle bar along the sash width (m)
+    handle_length: PosFloat = 0.16  #: handle bar along the sash width (m)
     handle_height: PosFloat = 0.040  #: bar extent gripped between the fingers (m)
     handle_depth: PosFloat = 0.025  #: bar extent away from the glass (m)
     handle_standoff: PosFloat = 0.030  #: gap between glass and bar (m)
     handle_z: PosFloat = 0.05  #: bar centre above the glass's bottom edge (m)
+    initial_opening: NonNegFloat = 0.0  #: where the sash stands when the task starts (m)
 
     @model_validator(mode="after")
     def _handle_on_glass(self) -> Self:
         if self.handle_length >= self.width:
             raise ValueError(f"handle_length: must be < sash width {self.width} m, got {self.handle_length}")
+        if self.initial_opening > self.travel:
+            raise ValueError(f"initial_opening: must be ≤ travel {self.travel} m, got {self.initial_opening}")
         return self
 
 
@@ -126,11 +129,14 @@ class VesselSpec(Frozen):
     fill_height: NonNegFloat = 0.058  #: liquid column (m)
     wall_thickness: PosFloat = 0.0018
     friction: PosFloat = 0.9  #: lateral friction coefficient (PyBullet multiplies the pair's)
+    grasp_height: PosFloat = 0.055  #: nominal grasp: pad centre above the bottom (pads clear a 30 mm socket rim) (m)
 
     @model_validator(mode="after")
     def _fits(self) -> Self:
         if self.fill_height >= self.height:
             raise ValueError(f"fill_height: must be < height {self.height} m, got {self.fill_height}")
+        if not 0.0105 < self.grasp_height < self.height - 0.0105:
+            raise ValueError(f"grasp_height: the 21 mm pads must fit on the vessel, got {self.grasp_height} m")
         return self
 
     @property

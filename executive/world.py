@@ -73,6 +73,7 @@ class Contact:
     body_b: str
     link_b: str
     position: np.ndarray  #: on body A, (3,)
+    distance: float  #: signed separation (m), ≤ 0 when touching
     normal: np.ndarray  #: from B towards A, (3,)
     normal_force: float  #: N
     friction_force: np.ndarray  #: lateral friction force vector, (3,), N
@@ -144,6 +145,7 @@ class World:
         self.station = self._ids["station"]
         self._sash = self._links["station"]["sash"]
         sash = layout.spec.station.sash
+        p.resetJointState(self.station, self._sash, sash.initial_opening, 0.0)
         p.setJointMotorControl2(self.station, self._sash, pb.VELOCITY_CONTROL, targetVelocity=0.0, force=sash.friction)
         self._counterweight = sash.mass * sim.gravity - sash.counterbalance_deficit
         p.changeDynamics(self.station, self._sash, linearDamping=0.0, angularDamping=0.0, jointDamping=sash.damping)
@@ -160,6 +162,12 @@ class World:
         self._ext: list[tuple[int, int, np.ndarray, np.ndarray]] = []
         self.last_tau = np.zeros(6)  #: torque actually applied in the last step (after saturation), N·m
         self.saturated = np.zeros(6, dtype=bool)  #: which joints saturated in the last step
+
+        # The Hand-E's fingers are one rack-and-pinion: couple them (equal travel) as the
+        # hardware does. This is the gripper's own mechanism, not a constraint on the vessel.
+        gear = p.createConstraint(self.robot, self.fingers[0], self.robot, self.fingers[1], pb.JOINT_GEAR,
+                                  [1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        p.changeConstraint(gear, gearRatio=-1.0, maxForce=1000.0, erp=0.2)
 
         home = layout.spec.robot.home
         self.reset_arm(np.array(home))
@@ -204,6 +212,33 @@ class World:
             raise SimulatorError("reset_arm after the simulation started would teleport the robot")
         for j, v in zip(self.arm, np.asarray(q, dtype=float)):
             self._p.resetJointState(self.robot, j, float(v), 0.0)
+
+    def reset_object(self, name: str, xyz: np.ndarray, R: np.ndarray | None = None) -> None:
+        """Place a free body's URDF frame at ``xyz`` (m) / ``R``, at rest. Only before the first step."""
+        if self._started:
+            raise SimulatorError(f"reset_object({name!r}) after the simulation started would teleport it")
+        uid = self._ids[name]
+        R = np.eye(3) if R is None else np.asarray(R, float)
+        quat = _quat_from_matrix(R)
+        self._p.resetBasePositionAndOrientation(uid, (np.asarray(xyz, float) + R @ self._com_offset[uid]).tolist(), quat)
+        self._p.resetBaseVelocity(uid, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+
+    def reset_fingers(self, opening: float) -> None:
+        """Place both fingers at ``opening`` (m per finger) and hold them there. Only before the first step."""
+        if self._started:
+            raise SimulatorError("reset_fingers after the simulation started would teleport the fingers")
+        for j in self.fingers:
+            self._p.resetJointState(self.robot, j, float(opening), 0.0)
+        self.set_gripper(opening)
+
+    # ------------------------------------------------------------------ reference dynamics
+    def reference_mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """PyBullet's own M(q) of the robot, all 8 joints (6 arm + 2 fingers), for cross-checking models."""
+        return np.array(self._p.calculateMassMatrix(self.robot, [float(v) for v in q]))
+
+    def reference_inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """PyBullet's own τ(q, q̇, q̈) of the robot, all 8 joints, under this world's gravity."""
+        return np.array(self._p.calculateInverseDynamics(self.robot, [float(v) for v in q], [float(v) for v in qd], [float(v) for v in qdd]))
 
     # ------------------------------------------------------------------ plant knobs
     def set_joint_friction(self, viscous: np.ndarray, coulomb: np.ndarray) -> None:
@@ -317,17 +352,26 @@ class World:
             kw["linkIndexA"] = self._links[body_a][link_a]
         out = []
         for c in self._p.getContactPoints(**kw):
+            if c[8] > 0.0:  # a speculative manifold point, not touching
+                continue
             nb = self._names_by_id.get(c[2], str(c[2]))
             out.append(Contact(
                 body_a=body_a, link_a=self._link_name(body_a, c[3]), body_b=nb, link_b=self._link_name(nb, c[4]),
-                position=np.array(c[5]), normal=-np.array(c[7]), normal_force=float(c[9]),
-                friction_force=c[10] * np.array(c[11]) + c[12] * np.array(c[13]),
+                position=np.array(c[5]), distance=float(c[8]), normal=np.array(c[7]), normal_force=float(c[9]),
+                friction_force=-(c[10] * np.array(c[11]) + c[12] * np.array(c[13])),
             ))
         return out
 
     def contact_force(self, body_a: str, body_b: str | None = None, *, link_a: str | None = None) -> float:
         """Sum of normal contact forces (N) between two named bodies (or ``body_a`` and anything)."""
         return float(sum(c.normal_force for c in self.contacts(body_a, body_b, link_a=link_a)))
+
+    def net_contact_force(self, body_a: str, body_b: str | None = None, *, link_a: str | None = None) -> np.ndarray:
+        """Total contact force (N, world, (3,)) that ``body_b`` (or everything) exerts on ``body_a``: normal + friction."""
+        f = np.zeros(3)
+        for c in self.contacts(body_a, body_b, link_a=link_a):
+            f += c.normal_force * c.normal + c.friction_force
+        return f
 
     def _link_name(self, body: str, index: int) -> str:
         links = self._links.get(body)
@@ -351,6 +395,15 @@ class World:
         if path is not None:
             write_png(path, rgb)
         return rgb
+
+
+def _quat_from_matrix(R: np.ndarray) -> list[float]:
+    """Rotation matrix → PyBullet quaternion (x, y, z, w)."""
+    w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
+    x = math.copysign(math.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
+    y = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
+    z = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] - R[1, 1] + R[2, 2])) / 2, R[1, 0] - R[0, 1])
+    return [x, y, z, w]
 
 
 class _Client:

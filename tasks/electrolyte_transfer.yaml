@@ -9,11 +9,11 @@ sim:
 
 scene:
   bench:                    # lab bench in front of the Ridgeback
-    center_xy: [1.03, -0.10]
-    size_xy: [0.70, 1.50]
+    center_xy: [1.03, 0.00]
+    size_xy: [0.70, 1.60]
     height: 0.75
   station:                  # electrolyte mixing system: enclosure with a sliding glass sash
-    front_xy: [0.78, 0.10]
+    front_xy: [0.78, 0.33]
     yaw: 0.0
     width: 0.60
     depth: 0.45
@@ -26,7 +26,7 @@ scene:
       counterbalance_deficit: 2.0   # N, net weight left by the counterweight
       damping: 4.0                  # N·s/m
   vessel:                   # 250 mL beaker, 200 mL electrolyte
-    xy: [0.90, 0.10]
+    xy: [0.90, 0.15]
     glass_mass: 0.12
     fill_mass: 0.24
   holder:                   # socket by the ECMS machine

@@ -11,7 +11,9 @@
   * Robotiq Hand-E: stroke 0..25 mm per finger, mass/CoM of coupler, body and fingers, tip
     0.1455 m from the gripper base. The fingertips are custom (as on the lab's robot, which
     handles a 70 mm vessel that the stock 50 mm stroke cannot span): each pad's inner face
-    sits 15 mm outboard of the stock position, so the gap spans 30..80 mm. [chosen]
+    sits 15 mm outboard of the stock position, so the gap spans 30..80 mm, and the fingers are
+    70 mm long (stock: 46.5 mm) so that the palm clears the vessel when the pads close across
+    its diameter. The TCP lies between the pads, 50 mm from the finger joints. [chosen]
   * Ridgeback: footprint 0.960 x 0.793 m, arm mount plate 0.306 m above the floor; the mount
     is 0.28 m ahead of the base centre to give the arm reach over the bench. [chosen]
   Every frame link carries an explicit zero inertial: PyBullet gives a link without one
@@ -329,21 +331,21 @@
     <axis xyz="1 0 0"/>
     <limit lower="0" upper="0.025" effort="185" velocity="0.15"/>
   </joint>
-  <!-- left finger: 0.038 kg [S]; 11 x 21 mm pad, tip 0.1455 m from the gripper base; polyurethane pad on glass: friction 1.0 [chosen] -->
+  <!-- left finger: custom fingertip, 11 x 21 x 70 mm, 0.050 kg [chosen; stock finger 0.038 kg, tip 0.1455 m from the base]: long enough that the palm clears a 70 mm vessel gripped across its diameter; polyurethane pad on glass: friction 1.0 [chosen] -->
   <link name="hande_left_finger">
     <inertial>
-      <origin xyz="0.0205 0 0.02325" rpy="0 0 0"/>
-      <mass value="0.038"/>
-      <inertia ixx="8.243625e-06" ixy="0" ixz="0" iyy="7.230291667e-06" iyz="0" izz="1.779666667e-06"/>
+      <origin xyz="0.0205 0 0.035" rpy="0 0 0"/>
+      <mass value="0.05"/>
+      <inertia ixx="2.225416667e-05" ixy="0" ixz="0" iyy="2.092083333e-05" iyz="0" izz="2.341666667e-06"/>
     </inertial>
     <visual>
-      <origin xyz="0.0205 0 0.02325" rpy="0 0 0"/>
-      <geometry><box size="0.011 0.021 0.0465"/></geometry>
+      <origin xyz="0.0205 0 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.011 0.021 0.07"/></geometry>
       <material name="pad"/>
     </visual>
     <collision>
-      <origin xyz="0.0205 0 0.02325" rpy="0 0 0"/>
-      <geometry><box size="0.011 0.021 0.0465"/></geometry>
+      <origin xyz="0.0205 0 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.011 0.021 0.07"/></geometry>
     </collision>
     <contact>
       <lateral_friction value="1.0"/>
@@ -359,21 +361,21 @@
     <axis xyz="-1 0 0"/>
     <limit lower="0" upper="0.025" effort="185" velocity="0.15"/>
   </joint>
-  <!-- right finger: 0.038 kg [S]; 11 x 21 mm pad, tip 0.1455 m from the gripper base; polyurethane pad on glass: friction 1.0 [chosen] -->
+  <!-- right finger: custom fingertip, 11 x 21 x 70 mm, 0.050 kg [chosen; stock finger 0.038 kg, tip 0.1455 m from the base]: long enough that the palm clears a 70 mm vessel gripped across its diameter; polyurethane pad on glass: friction 1.0 [chosen] -->
   <link name="hande_right_finger">
     <inertial>
-      <origin xyz="-0.0205 0 0.02325" rpy="0 0 0"/>
-      <mass value="0.038"/>
-      <inertia ixx="8.243625e-06" ixy="0" ixz="0" iyy="7.230291667e-06" iyz="0" izz="1.779666667e-06"/>
+      <origin xyz="-0.0205 0 0.035" rpy="0 0 0"/>
+      <mass value="0.05"/>
+      <inertia ixx="2.225416667e-05" ixy="0" ixz="0" iyy="2.092083333e-05" iyz="0" izz="2.341666667e-06"/>
     </inertial>
     <visual>
-      <origin xyz="-0.0205 0 0.02325" rpy="0 0 0"/>
-      <geometry><box size="0.011 0.021 0.0465"/></geometry>
+      <origin xyz="-0.0205 0 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.011 0.021 0.07"/></geometry>
       <material name="pad"/>
     </visual>
     <collision>
-      <origin xyz="-0.0205 0 0.02325" rpy="0 0 0"/>
-      <geometry><box size="0.011 0.021 0.0465"/></geometry>
+      <origin xyz="-0.0205 0 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.011 0.021 0.07"/></geometry>
     </collision>
     <contact>
       <lateral_friction value="1.0"/>
@@ -385,9 +387,9 @@
   <joint name="tool0-hande_tcp" type="fixed">
     <parent link="tool0"/>
     <child link="hande_tcp"/>
-    <origin xyz="0 0 0.1355" rpy="0 0 0"/>
+    <origin xyz="0 0 0.16" rpy="0 0 0"/>
   </joint>
-  <!-- TCP: between the fingertips, at the pads' centre (135.5 mm from the flange) -->
+  <!-- TCP: between the fingers, 20 mm short of the tips (160 mm from the flange) -->
   <link name="hande_tcp">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
