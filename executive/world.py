@@ -62,6 +62,7 @@ VELOCITY_LIMITS = np.full(6, math.pi)
 POSITION_LIMITS = np.array([2 * math.pi, 2 * math.pi, math.pi, 2 * math.pi, 2 * math.pi, 2 * math.pi])
 FINGER_OPEN = 0.025  #: Hand-E finger travel, fully open (m per finger)
 TCP_LINK = "hande_tcp"
+_ORIGIN = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,7 +148,7 @@ class World:
         sash = layout.spec.station.sash
         p.resetJointState(self.station, self._sash, sash.initial_opening, 0.0)
         p.setJointMotorControl2(self.station, self._sash, pb.VELOCITY_CONTROL, targetVelocity=0.0, force=sash.friction)
-        self._counterweight = sash.mass * sim.gravity - sash.counterbalance_deficit
+        self._counterweight_vec = (0.0, 0.0, sash.mass * sim.gravity - sash.counterbalance_deficit)
         p.changeDynamics(self.station, self._sash, linearDamping=0.0, angularDamping=0.0, jointDamping=sash.damping)
         self.vessel = self._ids["vessel"]
         if sim.sleeping:
@@ -159,6 +160,7 @@ class World:
         self._tau_limit = TORQUE_LIMITS.copy()
         self._viscous = np.zeros(6)
         self._coulomb = np.zeros(6)
+        self._has_friction = False
         self._ext: list[tuple[int, int, np.ndarray, np.ndarray]] = []
         self.last_tau = np.zeros(6)  #: torque actually applied in the last step (after saturation), N·m
         self.saturated = np.zeros(6, dtype=bool)  #: which joints saturated in the last step
@@ -231,6 +233,16 @@ class World:
             self._p.resetJointState(self.robot, j, float(opening), 0.0)
         self.set_gripper(opening)
 
+    def constraints(self) -> list[tuple[str, str, str, str]]:
+        """Every PyBullet constraint in the world as (body, link, body, link) names."""
+        out = []
+        for k in range(self._p.getNumConstraints()):
+            info = self._p.getConstraintInfo(self._p.getConstraintUniqueId(k))
+            pa, la, cb, lb = info[0], info[1], info[2], info[3]
+            na, nb = self._names_by_id.get(pa, str(pa)), self._names_by_id.get(cb, str(cb))
+            out.append((na, self._link_name(na, la), nb, self._link_name(nb, lb)))
+        return out
+
     # ------------------------------------------------------------------ reference dynamics
     def reference_mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """PyBullet's own M(q) of the robot, all 8 joints (6 arm + 2 fingers), for cross-checking models."""
@@ -245,6 +257,7 @@ class World:
         """Joint friction of the plant (not of any model): τ_f = −b·q̇ − τ_c·tanh(q̇ / 1e-3 rad/s)."""
         self._viscous = np.asarray(viscous, dtype=float).reshape(6)
         self._coulomb = np.asarray(coulomb, dtype=float).reshape(6)
+        self._has_friction = bool(self._viscous.any() or self._coulomb.any())
 
     def scale_link_masses(self, scale: float, links: tuple[str, ...] = ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link")) -> None:
         """Scale the plant's link masses and inertias by ``scale`` (CoMs unchanged)."""
@@ -280,21 +293,22 @@ class World:
             self._wall0 = _time.perf_counter()
         self._started = True
         tau = np.asarray(tau, dtype=float)
-        if not np.all(np.isfinite(tau)):
+        if not np.isfinite(tau).all():
             raise SimulatorError(f"non-finite torque command {tau}")
         applied = np.clip(tau, -self._tau_limit, self._tau_limit)
         self.saturated = np.abs(tau) >= self._tau_limit
         self.last_tau = applied
-        if self._viscous.any() or self._coulomb.any():
-            qd = np.array([s[1] for s in self._p.getJointStates(self.robot, self.arm)])
+        cid = self._c
+        if self._has_friction:
+            qd = np.array([s[1] for s in pb.getJointStates(self.robot, self.arm, physicsClientId=cid)])
             applied = applied - self._viscous * qd - self._coulomb * np.tanh(qd / 1e-3)
-        p = self._p
-        p.setJointMotorControlArray(self.robot, self.arm, pb.TORQUE_CONTROL, forces=applied.tolist())
-        p.applyExternalForce(self.station, self._sash, (0.0, 0.0, self._counterweight), (0.0, 0.0, 0.0), pb.LINK_FRAME)
+        # hot path (1 kHz): plain PyBullet calls with the client id, no wrapper
+        pb.setJointMotorControlArray(self.robot, self.arm, pb.TORQUE_CONTROL, forces=applied.tolist(), physicsClientId=cid)
+        pb.applyExternalForce(self.station, self._sash, self._counterweight_vec, _ORIGIN, pb.LINK_FRAME, physicsClientId=cid)
         for uid, li, f, x in self._ext:
-            p.applyExternalForce(uid, li, f.tolist(), x.tolist(), pb.WORLD_FRAME)
+            pb.applyExternalForce(uid, li, f.tolist(), x.tolist(), pb.WORLD_FRAME, physicsClientId=cid)
         self._ext.clear()
-        p.stepSimulation()
+        pb.stepSimulation(physicsClientId=cid)
         self._t += self.dt
         if self.gui:
             lag = self._wall0 + self._t - _time.perf_counter()
@@ -304,7 +318,7 @@ class World:
     # ------------------------------------------------------------------ sensing
     def arm_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions (rad) and velocities (rad/s), each (6,)."""
-        s = self._p.getJointStates(self.robot, self.arm)
+        s = pb.getJointStates(self.robot, self.arm, physicsClientId=self._c)
         return np.array([x[0] for x in s]), np.array([x[1] for x in s])
 
     def finger_state(self) -> tuple[np.ndarray, np.ndarray]:

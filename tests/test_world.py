@@ -1,0 +1,107 @@
+"""The world's interfaces: sensing, rendering, the GUI code path, no grasp constraints."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from executive.model import ArmModel, Payload
+from executive.scene import vessel_inertia
+from executive.world import World
+
+from conftest import scene_spec, sim_spec
+
+
+def test_the_only_constraint_is_the_hand_e_finger_gear(layout):
+    """The vessel is held by friction alone: no PyBullet constraint may involve it (or anything but the fingers)."""
+    with World(layout, sim_spec()) as world:
+        assert world.constraints() == [("robot", "hande_left_finger", "robot", "hande_right_finger")]
+
+
+def test_world_tcp_pose_matches_the_model_fk(layout):
+    """The plant and the model come from one URDF: PyBullet's TCP link frame is Pinocchio's hande_tcp frame."""
+    model = ArmModel()
+    with World(layout, sim_spec()) as world:
+        q, _ = world.arm_state()
+        p, R = world.tcp_pose()
+    p_m, R_m = model.fk(q)
+    np.testing.assert_allclose(p, p_m, atol=1e-6)
+    np.testing.assert_allclose(R, R_m, atol=1e-6)
+
+
+def test_the_vessel_rests_on_the_station_floor_and_its_weight_is_the_contact_force(layout):
+    """At rest the floor carries the whole filled vessel: ΣF_contact = m·g upward."""
+    model = ArmModel()
+    with World(layout, sim_spec()) as world:
+        for _ in range(200):
+            q, _ = world.arm_state()
+            world.step(model.gravity(q))
+        f = world.net_contact_force("vessel", "station")
+        p, R = world.body_pose("vessel")
+        v, w = world.body_velocity("vessel")
+    m = vessel_inertia(layout.spec)[0]
+    assert abs(f[2] - m * 9.81) < 0.01 * m * 9.81 and np.linalg.norm(f[:2]) < 0.05, f"contact force {f} N"
+    np.testing.assert_allclose(p, layout.vessel_home_W, atol=1.5e-3)  # Bullet's collision margin
+    assert R[2, 2] > 0.99999 and np.linalg.norm(v) < 1e-4
+
+
+def test_render_writes_a_png_of_the_scene(layout, tmp_path):
+    """TinyRenderer works headless: the file is a PNG and the image is not blank."""
+    with World(layout, sim_spec()) as world:
+        rgb = world.render(tmp_path / "scene.png", width=160, height=120)
+    data = (tmp_path / "scene.png").read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000
+    assert rgb.shape == (120, 160, 3) and rgb.std() > 10.0
+
+
+def test_the_gui_code_path_runs_headless_and_paces_to_real_time(layout):
+    """With gui=True (on a DIRECT connection) the camera set-up runs and 50 steps take ≥ 50 ms of wall time."""
+    import time
+
+    with World(layout, sim_spec(), gui=True, connect_direct=True) as world:
+        t0 = time.perf_counter()
+        for _ in range(50):
+            q, _ = world.arm_state()
+            world.step(ArmModel().gravity(q))
+        assert time.perf_counter() - t0 >= 0.045
+
+
+def test_an_external_force_at_the_tcp_moves_the_gravity_compensated_arm(layout):
+    """A 20 N push for 0.1 s is a disturbance the world applies physically: the TCP moves along it."""
+    model = ArmModel()
+    with World(layout, sim_spec()) as world:
+        p0, _ = world.tcp_pose()
+        for _ in range(100):
+            q, _ = world.arm_state()
+            world.apply_external_force("robot", "hande_tcp", np.array([0.0, 0.0, -20.0]))
+            world.step(model.gravity(q))
+        p1, _ = world.tcp_pose()
+    assert p1[2] - p0[2] < -1e-3
+
+
+def test_a_payload_adds_its_weight_through_the_jacobian_to_the_gravity_torques():
+    """G_with − G_without = J_comᵀ·(m·g·ẑ): a held mass loads the joints exactly like a point force at its centre."""
+    q = np.array([0.05, -1.6, 1.55, 0.05, 1.6, 0.0])
+    com = (0.0, 0.0, 0.01)
+    payload = Payload(mass=0.36, com_tcp=com, inertia=((1e-4, 0, 0), (0, 1e-4, 0), (0, 0, 1e-4)))
+    bare, loaded = ArmModel(), ArmModel(payload=payload)
+    J = bare.tcp_jacobian(q)
+    _, R = bare.fk(q)
+    # Jacobian of the payload's CoM point: v_com = v_tcp + ω × r
+    r = R @ np.array(com)
+    J_com = J[:3] - pin.skew(r) @ J[3:]
+    dG = loaded.gravity(q) - bare.gravity(q)
+    np.testing.assert_allclose(dG, J_com.T @ np.array([0.0, 0.0, 0.36 * 9.81]), atol=1e-9)
+
+
+def test_plant_link_mass_scaling_breaks_the_models_gravity_hold(layout):
+    """Scaling the plant's link masses by 1.1 is a mismatch the nominal G(q) no longer cancels: the arm sags."""
+    model = ArmModel()
+    with World(layout, sim_spec()) as world:
+        world.scale_link_masses(1.1)
+        q0, _ = world.arm_state()
+        for _ in range(300):
+            q, _ = world.arm_state()
+            world.step(model.gravity(q))
+        q, _ = world.arm_state()
+    assert np.abs(q - q0).max() > 1e-3
