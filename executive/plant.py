@@ -1,0 +1,108 @@
+"""The plant mismatch: how the simulated robot differs from the controller's model.
+
+:class:`Plant` wraps a :class:`~executive.world.World` (which it never bypasses) and adds,
+per :class:`~executive.control.config.PlantSpec`:
+
+* **payload** — a point mass ``payload_mass`` at ``payload_com_tcp`` (TCP frame) that the
+  PyBullet arm carries as the force it would exert on the gripper: weight plus d'Alembert
+  force, ``F = m·(g − a_com)``, applied at the CoM every step. ``a_com`` is the second
+  backward difference of the CoM's world position (one step late, fine for a 0.36 kg mass
+  on a ~30 kg arm). The payload's own rotational inertia (≈ 2·10⁻⁴ kg·m² for the beaker)
+  is neglected. The controller's model holds ``model_payload_mass`` instead
+  (:meth:`Plant.model_payload`): 0 means it does not know the vessel is there;
+* **link masses** — :meth:`World.scale_link_masses` (plant only);
+* **joint friction** — :meth:`World.set_joint_friction` (viscous + Coulomb, plant only);
+* **encoder noise** — Gaussian, std ``encoder_noise`` (rad) on q and ``velocity_noise``
+  (rad/s) on q̇, drawn from the one seeded ``numpy.random.Generator`` passed in;
+* **control delay** — a command reaches the joints ``delay_cycles`` steps after it was
+  computed (until then the first command is held);
+* **force pulses** — world-frame forces at the TCP over given time windows.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from executive.control.config import PlantSpec
+from executive.model import Payload
+from executive.world import World
+
+__all__ = ["Plant"]
+
+_TCP = "hande_tcp"
+
+
+class Plant:
+    """A World seen through the plant mismatch.
+
+    Args:
+        spec: the mismatch.
+        world: the simulated cell; link masses and friction are changed on it here, once.
+        rng: the source of encoder noise (keyword only, from the run's one seed).
+    """
+
+    def __init__(self, spec: PlantSpec, world: World, *, rng: np.random.Generator) -> None:
+        self.spec = spec
+        self.world = world
+        self.rng = rng
+        if spec.link_mass_scale != 1.0:
+            world.scale_link_masses(spec.link_mass_scale)
+        if any(spec.viscous) or any(spec.coulomb):
+            world.set_joint_friction(np.array(spec.viscous), np.array(spec.coulomb))
+        self.dt = world.dt
+        self._d = spec.delay_cycles
+        self._buf = np.zeros((max(self._d, 1), 6))
+        self._i = 0
+        self._primed = False
+        self._m = spec.payload_mass
+        self._com = np.array(spec.payload_com_tcp)
+        self._g = np.array([0.0, 0.0, -world.sim.gravity])
+        self._hist: list[np.ndarray] = []
+        self._pulses = tuple((p.t, p.t + p.duration, np.array(p.force)) for p in spec.pulses)
+        self._qn, self._vn = spec.encoder_noise, spec.velocity_noise
+
+    def model_payload(self) -> Payload | None:
+        """The payload the controller's model should hold (``None``: it believes the gripper is empty)."""
+        if self.spec.model_payload_mass <= 0.0:
+            return None
+        return Payload(self.spec.model_payload_mass, self.spec.payload_com_tcp, ((0.0,) * 3,) * 3)
+
+    def true_payload(self) -> Payload | None:
+        """The payload the plant really carries (as a point mass)."""
+        if self._m <= 0.0:
+            return None
+        return Payload(self._m, self.spec.payload_com_tcp, ((0.0,) * 3,) * 3)
+
+    def measure(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """What the encoders report for the true state ``(q, q̇)``: plus noise (new arrays)."""
+        if self._qn > 0.0 or self._vn > 0.0:
+            n = self.rng.standard_normal(12)  # one draw per cycle, q then q̇
+            return q + self._qn * n[:6], qd + self._vn * n[6:]
+        return q, qd
+
+    def actuate(self, tau: np.ndarray) -> None:
+        """Send a torque command (N·m, (6,)); it reaches the joints after the delay; step the world."""
+        w = self.world
+        if self._d:
+            if not self._primed:
+                self._buf[:] = tau
+                self._primed = True
+            applied = self._buf[self._i].copy()
+            self._buf[self._i] = tau
+            self._i = (self._i + 1) % self._d
+        else:
+            applied = tau
+        t = w.time
+        for t0, t1, f in self._pulses:
+            if t0 <= t < t1:
+                w.apply_external_force("robot", _TCP, f)
+        if self._m > 0.0:
+            p, R = w.tcp_pose()
+            c = p + R @ self._com
+            h = self._hist
+            h.append(c)
+            if len(h) > 3:
+                del h[0]
+            acc = (h[-1] - 2.0 * h[-2] + h[-3]) / (self.dt * self.dt) if len(h) == 3 else 0.0
+            w.apply_external_force("robot", _TCP, self._m * (self._g - acc), c)
+        w.step(applied)
