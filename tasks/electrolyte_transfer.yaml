@@ -39,7 +39,7 @@ scene:
   robot:
     base_xy: [0.0, 0.0]
     base_yaw: 0.0
-    home: [-0.406, -2.209, 1.551, 0.658, 1.165, 0.0]   # TCP at (0.62, 0.10, 0.95) m, pointing into the station
+    home: [-0.406, -2.209, 1.551, 0.658, 1.165, 0.0]   # TCP at (0.645, 0.10, 0.95) m, pointing into the station
   gripper:
     grip_force: 40.0        # N, Hand-E range 20-185 N; gentle for glass
     speed: 0.05

@@ -1,0 +1,238 @@
+"""The planner's collision model: Pinocchio geometry + coal, built from the scene's URDFs.
+
+Never the physics client (a query there would disturb the simulation). The robot's
+collision shapes come from :data:`executive.scene.ROBOT_URDF` (fingers locked at an
+opening), the scene's from the URDFs :func:`executive.scene.build_scene` generated, placed
+at their world poses, with the station's ``sash`` link raised by the given opening. A held
+vessel is a cylinder fixed in the TCP frame.
+
+Pairs checked: robot × scene (every robot shape that moves), and robot × robot for links
+that are not adjacent in the kinematic tree and do not touch at every configuration
+(sampled once, see :func:`_always_touching`). Pairs whose contact is intended — fingers and
+held vessel, fingers and gripped handle — are removed with ``allowed``.
+
+Padding: robot shapes (boxes and cylinders) are grown by ``padding`` metres; the scene is
+exact. A configuration is valid if no padded robot shape touches the scene or another
+robot shape. A broad phase (coal's dynamic AABB tree) prunes the pairs before the narrow
+phase; the first collision ends the query.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from executive.model import FINGER_OPEN, full_model
+from executive.scene import ROBOT_URDF, SceneLayout, rotz
+
+__all__ = ["Attached", "CollisionChecker", "FINGERS", "HANDLE_GRIP", "VESSEL_HELD"]
+
+#: Robot links whose contact with a gripped object is intended.
+FINGERS = ("hande_left_finger", "hande_right_finger")
+#: Allowed pairs while the handle bar is between the fingers (robot link prefix, scene prefix).
+HANDLE_GRIP: frozenset[tuple[str, str]] = frozenset((f, "station.sash") for f in FINGERS)
+#: Allowed pairs while the vessel is held: the fingers and the palm touch the glass by design.
+VESSEL_HELD: frozenset[tuple[str, str]] = frozenset((f, "held") for f in (*FINGERS, "hande_body"))
+
+_SAMPLES_ALWAYS = 400  # random configurations to find self-pairs that touch everywhere
+
+
+@dataclass(frozen=True, slots=True)
+class Attached:
+    """A cylinder held by the gripper (the vessel).
+
+    Attributes:
+        radius, height: m.
+        X_TB: pose of the cylinder's bottom centre in the TCP frame, (4, 4); its axis is z.
+    """
+
+    radius: float
+    height: float
+    X_TB: np.ndarray
+
+
+def _se3(xyz: Iterable[float], yaw: float) -> pin.SE3:
+    return pin.SE3(rotz(yaw), np.asarray(tuple(xyz), dtype=float))
+
+
+def _inflate(geom: coal.CollisionGeometry, p: float) -> coal.CollisionGeometry:
+    """The shape grown by ``p`` metres in every direction (boxes and cylinders)."""
+    if p <= 0:
+        return geom
+    if isinstance(geom, coal.Box):
+        return coal.Box(*(2 * (geom.halfSide + p)))
+    if isinstance(geom, coal.Cylinder):
+        return coal.Cylinder(geom.radius + p, 2 * (geom.halfLength + p))
+    if isinstance(geom, coal.Sphere):
+        return coal.Sphere(geom.radius + p)
+    raise TypeError(f"cannot pad a {type(geom).__name__}")
+
+
+class CollisionChecker:
+    """Is a joint configuration free of collision, in a fixed scene state?
+
+    Args:
+        layout: the scene (bodies, URDFs, world poses).
+        sash_opening: how far the sash is raised (m).
+        vessel_W: where the free vessel's bottom centre stands, (3,); ``None`` removes it
+            (it is held, or elsewhere). Default: its home in the station, unless ``attached``.
+        attached: the held vessel, fixed to the TCP; its geometry is named ``held``.
+        finger_opening: where the fingers are locked (m per finger).
+        padding: robot shapes grown by this (m).
+        allowed: extra (robot-name prefix, other-name prefix) pairs never checked;
+            ``VESSEL_HELD`` is added when ``attached`` is given.
+    """
+
+    def __init__(self, layout: SceneLayout, *, sash_opening: float = 0.0, vessel_W: np.ndarray | None | str = "default",
+                 attached: Attached | None = None, finger_opening: float = FINGER_OPEN, padding: float = 0.003,
+                 allowed: Iterable[tuple[str, str]] = ()) -> None:
+        self.layout = layout
+        self.sash_opening = float(sash_opening)
+        self.padding = float(padding)
+        full = full_model()
+        geom_full = pin.buildGeomFromUrdf(full, str(ROBOT_URDF), pin.GeometryType.COLLISION)
+        q_lock = pin.neutral(full)
+        lock = []
+        for name in ("hande_left_finger_joint", "hande_right_finger_joint"):
+            jid = full.getJointId(name)
+            q_lock[full.joints[jid].idx_q] = finger_opening
+            lock.append(jid)
+        model, gm = pin.buildReducedModel(full, geom_full, lock, q_lock)
+        rb = layout.bodies["robot"]
+        X = _se3(rb.xyz, rb.yaw)
+        for jid in range(1, model.njoints):  # the same base placement as executive.model.ArmModel
+            if model.parents[jid] == 0:
+                model.jointPlacements[jid] = X * model.jointPlacements[jid]
+        for fid in range(model.nframes):
+            if model.frames[fid].parentJoint == 0:
+                model.frames[fid].placement = X * model.frames[fid].placement
+        geom = pin.GeometryModel()
+        robot_ids: list[int] = []
+        for go in gm.geometryObjects:
+            place = X * go.placement if go.parentJoint == 0 else go.placement
+            g = pin.GeometryObject(go.name, go.parentJoint, go.parentFrame, place, _inflate(go.geometry, self.padding))
+            robot_ids.append(geom.addGeometryObject(g))
+        self._robot_link = {i: gm.geometryObjects[i].name.rsplit("_", 1)[0] for i in robot_ids}
+        # --- the scene, as fixed objects of the universe joint
+        scene_ids: list[int] = []
+        if isinstance(vessel_W, str):
+            vessel_W = None if attached is not None else layout.vessel_home_W
+        for name, body in layout.bodies.items():
+            if name == "robot":
+                continue
+            X_WB = _se3(body.xyz, body.yaw)
+            if name == "vessel":
+                if vessel_W is None:
+                    continue
+                X_WB = _se3(vessel_W, 0.0)
+            m = pin.buildModelFromUrdf(str(body.urdf))
+            g = pin.buildGeomFromUrdf(m, str(body.urdf), pin.GeometryType.COLLISION)
+            d, gd = m.createData(), pin.GeometryData(g)
+            q = pin.neutral(m)
+            if m.existJointName(layout.sash_joint):
+                q[m.joints[m.getJointId(layout.sash_joint)].idx_q] = self.sash_opening
+            pin.updateGeometryPlacements(m, d, g, gd, q)
+            for k, go in enumerate(g.geometryObjects):
+                link = go.name.rsplit("_", 1)[0]
+                nm = f"{name}.{link}#{k}"
+                scene_ids.append(geom.addGeometryObject(pin.GeometryObject(nm, 0, 0, X_WB * gd.oMg[k], go.geometry)))
+        if attached is not None:
+            tcp = model.getFrameId("hande_tcp")
+            f = model.frames[tcp]
+            X_TC = pin.SE3(attached.X_TB) * pin.SE3(np.eye(3), np.array([0.0, 0.0, attached.height / 2]))
+            held = pin.GeometryObject("held", f.parentJoint, tcp, f.placement * X_TC,
+                                      coal.Cylinder(attached.radius, attached.height))
+            held_id = geom.addGeometryObject(held)
+            self._robot_link[held_id] = "held"
+            robot_ids.append(held_id)
+        self.allowed = frozenset(allowed) | (VESSEL_HELD if attached is not None else frozenset())
+        self.model, self.geom = model, geom
+        self.data = model.createData()
+        self._names = [go.name for go in geom.geometryObjects]
+
+        def is_allowed(a: str, b: str) -> bool:
+            return any((a.startswith(x) and b.startswith(y)) or (b.startswith(x) and a.startswith(y)) for x, y in self.allowed)
+
+        pairs: list[tuple[int, int]] = []
+        moving = [i for i in robot_ids if geom.geometryObjects[i].parentJoint != 0]
+        for i in moving:
+            for j in scene_ids:
+                if not is_allowed(self._names[i], self._names[j]):
+                    pairs.append((i, j))
+        self_pairs = []
+        for a, i in enumerate(robot_ids):
+            for j in robot_ids[a + 1:]:
+                ji, jj = geom.geometryObjects[i].parentJoint, geom.geometryObjects[j].parentJoint
+                if ji == jj or model.parents[ji] == jj or model.parents[jj] == ji:
+                    continue  # same or adjacent link: touch at the joint by construction
+                if is_allowed(self._names[i], self._names[j]):
+                    continue
+                self_pairs.append((i, j))
+        for i, j in self_pairs:
+            geom.addCollisionPair(pin.CollisionPair(i, j))
+        self.gdata = pin.GeometryData(geom)
+        always = self._always_touching(len(self_pairs))
+        geom.removeAllCollisionPairs()
+        self.self_pairs = tuple(p for k, p in enumerate(self_pairs) if k not in always)
+        self.excluded_always = tuple(self_pairs[k] for k in sorted(always))
+        for i, j in (*pairs, *self.self_pairs):
+            geom.addCollisionPair(pin.CollisionPair(i, j))
+        self.gdata = pin.GeometryData(geom)
+        self.n_pairs = len(geom.collisionPairs)
+        # SSaP tree manager: fastest here and identical to the exhaustive pair loop (tested); the
+        # DynamicAABBTreeArray tree variant disagreed with it on ≈ 7 % of random configurations.
+        self._bp = pin.TreeBroadPhaseManager_SSaPCollisionManager(model, geom, self.gdata)
+        self._tcp = model.getFrameId("hande_tcp")
+
+    def _always_touching(self, n_self: int) -> set[int]:
+        """Indices of self pairs in contact at every sampled configuration (never informative)."""
+        rng = np.random.default_rng(0)
+        hits = np.zeros(n_self, dtype=int)
+        lo, hi = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        for _ in range(_SAMPLES_ALWAYS):
+            q = rng.uniform(lo, hi)
+            pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q, False)
+            for k in range(n_self):
+                hits[k] += self.gdata.collisionResults[k].isCollision()
+        return {k for k in range(n_self) if hits[k] == _SAMPLES_ALWAYS}
+
+    # ------------------------------------------------------------------ queries
+    def is_valid(self, q: np.ndarray) -> bool:
+        """True when no checked pair is in contact at ``q`` (rad, (6,))."""
+        return not pin.computeCollisions(self.model, self.data, self._bp, q, True)
+
+    def first_collision(self, q: np.ndarray) -> str | None:
+        """``"a – b"`` naming one colliding pair at ``q``, or ``None`` when ``q`` is free."""
+        if not pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q, True):
+            return None
+        for k, cp in enumerate(self.geom.collisionPairs):
+            if self.gdata.collisionResults[k].isCollision():
+                return f"{self._names[cp.first]} – {self._names[cp.second]}"
+        return "unknown pair"  # pragma: no cover - computeCollisions said yes
+
+    def collisions(self, q: np.ndarray) -> list[str]:
+        """Every colliding pair at ``q`` (for diagnostics)."""
+        pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q, False)
+        return [f"{self._names[cp.first]} – {self._names[cp.second]}"
+                for k, cp in enumerate(self.geom.collisionPairs) if self.gdata.collisionResults[k].isCollision()]
+
+    def tcp(self, q: np.ndarray) -> pin.SE3:
+        """TCP pose in the world at ``q`` (same model as the checks)."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self._tcp].copy()
+
+    def point_bound(self) -> float:
+        """‖r‖ (m/rad): no robot point moves more than ‖r‖·‖Δq‖ for a joint-space step Δq.
+
+        ``r_j`` bounds the distance of any robot point from joint j's axis by the chain's
+        length beyond the joint (joint offsets, the TCP offset and 0.12 m for the finger tips
+        or a held vessel's far side); by Cauchy–Schwarz Σ r_j |Δq_j| ≤ ‖r‖ ‖Δq‖.
+        """
+        offs = [float(np.linalg.norm(self.model.jointPlacements[j].translation)) for j in range(2, self.model.njoints)]
+        tool = float(np.linalg.norm(self.model.frames[self._tcp].placement.translation)) + 0.12
+        r = [sum(offs[j:]) + tool for j in range(self.model.njoints - 1)]
+        return float(np.linalg.norm(r))

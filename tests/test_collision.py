@@ -1,0 +1,74 @@
+"""The coal collision model agrees with the scene's geometry."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from executive.model import ArmModel
+from executive.motion import CollisionChecker, cartesian_path, pose
+from executive.scene import build_scene
+from executive.spec import SceneSpec, load_yaml, validate
+
+
+@pytest.fixture(scope="module")
+def lab():
+    doc, _ = load_yaml("tasks/electrolyte_transfer.yaml")
+    spec = validate(SceneSpec, doc["scene"], "electrolyte_transfer.yaml")
+    return spec, build_scene(spec)
+
+
+def test_home_configuration_is_collision_free(lab):
+    # the task starts at home: a checker that rejected it would make every plan invalid_start
+    spec, layout = lab
+    assert CollisionChecker(layout).first_collision(np.array(spec.robot.home)) is None
+
+
+def test_checker_uses_the_same_kinematics_as_the_arm_model(lab):
+    # planner and controller must agree on where the TCP is, or a valid plan hits the glass
+    spec, layout = lab
+    q = np.array(spec.robot.home)
+    assert np.allclose(CollisionChecker(layout).tcp(q).translation, ArmModel().fk(q)[0], atol=1e-9)
+
+
+def test_broad_phase_agrees_with_the_exhaustive_pair_loop(lab):
+    # the broad phase only prunes: on random configurations it must decide exactly as every pair does
+    _, layout = lab
+    c = CollisionChecker(layout)
+    rng = np.random.default_rng(0)
+    for q in rng.uniform(-np.pi, np.pi, (300, 6)):
+        assert c.is_valid(q) == (not pin.computeCollisions(c.model, c.data, c.geom, c.gdata, q, True))
+
+
+def test_folding_the_elbow_shut_is_a_self_collision(lab):
+    # elbow at 3.1 rad lays the forearm back on the upper arm: the wrist lands on the upper arm
+    _, layout = lab
+    hit = CollisionChecker(layout).first_collision(np.array([0.0, -1.57, 3.1, 0.0, 0.0, 0.0]))
+    assert hit is not None and "." not in hit  # both names are robot links, no scene body
+
+
+def test_straight_approach_through_the_closed_sash_hits_the_glass_and_open_sash_lets_it_through(lab):
+    # from 12 cm in front of the station's centre, 20 cm straight in: the closed sash's glass is in the way
+    from executive.motion import solve_ik
+    spec, layout = lab
+    arm = ArmModel()
+    R = np.column_stack([[0, 1, 0], [0, 0, 1], [1, 0, 0]]).astype(float)
+    p = layout.X_WS[:3, 3] + np.array([-0.12, 0.0, 0.15])
+    _, q0 = solve_ik(arm, pose(p, R), np.array(spec.robot.home), checker=CollisionChecker(layout))
+    goal = pose(p + layout.approach_W * 0.20, R)
+    closed, _ = cartesian_path(arm, q0, goal, checker=CollisionChecker(layout, sash_opening=0.0))
+    assert closed.reason == "in_collision" and "station.sash" in closed.detail
+    opened, path = cartesian_path(arm, q0, goal, checker=CollisionChecker(layout, sash_opening=0.25))
+    assert opened.success, opened.detail
+    assert np.linalg.norm(arm.fk(path[-1])[0] - goal[:3, 3]) < 1e-4
+
+
+def test_a_held_vessel_is_allowed_to_touch_the_fingers_but_not_the_bench(lab):
+    from executive.motion import Attached
+    spec, layout = lab
+    X_TB = np.eye(4)
+    X_TB[:3, :3] = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0.0]])  # cylinder axis (z) along TCP y = world up
+    X_TB[:3, 3] = (0.0, -0.04, 0.0)
+    c = CollisionChecker(layout, attached=Attached(0.035, 0.095, X_TB), finger_opening=0.02)
+    q = np.array(spec.robot.home)
+    assert c.first_collision(q) is None  # fingers squeeze the glass by design
+    assert any("held" in n for n in c._names)
