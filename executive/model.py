@@ -66,10 +66,6 @@ class ArmModel:
         self.tcp_frame = model.getFrameId("hande_tcp")
         self.tool0_frame = model.getFrameId("tool0")
         self.base_frame = model.getFrameId("base_link")
-        if payload is not None:
-            f = model.frames[self.tcp_frame]
-            I = pin.Inertia(payload.mass, np.array(payload.com_tcp), np.array(payload.inertia))
-            model.inertias[f.parentJoint] += f.placement.act(I)
         c, s = np.cos(base_yaw), np.sin(base_yaw)
         X = pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array(base_xyz, dtype=float))
         # the robot's root is fixed to the universe: move its placement to the base pose
@@ -81,8 +77,24 @@ class ArmModel:
                 model.frames[fid].placement = X * model.frames[fid].placement
         self.model: pin.Model = model
         self.data: pin.Data = model.createData()
-        self.payload = payload
+        self._last_joint = model.frames[self.tcp_frame].parentJoint
+        self._bare_inertia = pin.Inertia(model.inertias[self._last_joint])
+        self.payload: Payload | None = None
+        self.set_payload(payload)
         self.nq = model.nq
+
+    def set_payload(self, payload: Payload | None) -> None:
+        """Add a held object's inertia to the last link (``None``: the gripper is empty).
+
+        Changes the model in place, so a controller built on this model sees the new belief
+        at its next call.
+        """
+        inertia = pin.Inertia(self._bare_inertia)
+        if payload is not None:
+            f = self.model.frames[self.tcp_frame]
+            inertia += f.placement.act(pin.Inertia(payload.mass, np.array(payload.com_tcp), np.array(payload.inertia)))
+        self.model.inertias[self._last_joint] = inertia
+        self.payload = payload
 
     # -------------------------------------------------------------- kinematics
     def fk(self, q: np.ndarray, frame: str = "hande_tcp") -> tuple[np.ndarray, np.ndarray]:

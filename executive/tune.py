@@ -64,12 +64,14 @@ class Task:
 
 
 def load_task(path: str | Path = DEFAULT_TASK) -> Task:
-    """Scene, sim, plant (default :class:`PlantSpec` when the file has no ``plant`` section) and seed."""
+    """Scene, sim, plant (the file's ``plant`` section, carrying the scene's vessel as an emulated payload) and seed."""
     doc, _ = load_yaml(path)
     src = str(path)
     plant = validate(PlantSpec, doc["plant"], src) if "plant" in doc else PlantSpec()
-    return Task(validate(SceneSpec, doc["scene"], src), validate(SimSpec, doc.get("sim", {}), src), plant,
-                int(doc.get("seed", 0)))
+    scene = validate(SceneSpec, doc["scene"], src)
+    # no vessel is physically in the hand here: emulate carrying it as the task would
+    plant = plant.model_copy(update={"payload_mass": scene.vessel.mass})
+    return Task(scene, validate(SimSpec, doc.get("sim", {}), src), plant, int(doc.get("seed", 0)))
 
 
 def tuning_reference(home: np.ndarray, dt: float) -> Reference:

@@ -133,6 +133,7 @@ class World:
                 links[info[12].decode()] = j
             self._links[body.name] = links
         self.robot = self._ids["robot"]
+        self._link_names = {(b, i): n for b, ls in self._links.items() for n, i in ls.items()}
         # base inertial frames: PyBullet's base pose is the CoM's; keep the offset to the URDF frame
         self._com_offset = {uid: np.array(p.getDynamicsInfo(uid, -1)[3]) for uid in self._ids.values()}
         self._joint_index = {p.getJointInfo(self.robot, j)[1].decode(): j for j in range(p.getNumJoints(self.robot))}
@@ -374,6 +375,16 @@ class World:
                 position=np.array(c[5]), distance=float(c[8]), normal=np.array(c[7]), normal_force=float(c[9]),
                 friction_force=-(c[10] * np.array(c[11]) + c[12] * np.array(c[13])),
             ))
+        return out
+
+    def normal_forces(self, body_a: str) -> list[tuple[str, str, float]]:
+        """Touching contacts of ``body_a`` as (other body, other link, normal force N): the monitors' cheap read."""
+        names, links = self._names_by_id, self._link_names
+        out = []
+        for c in pb.getContactPoints(bodyA=self._ids[body_a], physicsClientId=self._c):
+            if c[8] <= 0.0:
+                nb = names.get(c[2], "")
+                out.append((nb, links.get((nb, c[4]), ""), c[9]))
         return out
 
     def contact_force(self, body_a: str, body_b: str | None = None, *, link_a: str | None = None) -> float:

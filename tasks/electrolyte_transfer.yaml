@@ -43,3 +43,28 @@ scene:
   gripper:
     grip_force: 40.0        # N, Hand-E range 20-185 N; gentle for glass
     speed: 0.05
+
+controller:
+  name: mbsmc               # --controller overrides; gains default to the paper's PSO result
+  gains: {P1: 100.0, P2: 1.0, P3: 60.0}
+
+plant:                      # how the simulated robot differs from the controller's model
+  model_payload_mass: 0.0   # the model does not know the vessel it carries (0.36 kg)
+  link_mass_scale: 1.05     # links 5 % heavier than the URDF
+  encoder_noise: 1.0e-5     # rad
+  delay_cycles: 1           # command reaches the joints one 1 ms cycle late
+
+safety:
+  spill_tilt_deg: 20.0
+  vessel_tilt_deg: 10.0
+  glass_force: 40.0         # N on the glass from anything but the fingers
+  tracking_error: 0.05      # rad
+
+steps:
+  - open_window
+  - grasp_vessel
+  - place_in_holder
+  - return_vessel
+  - close_window
+
+failure_policy: abort

@@ -13,7 +13,10 @@ scalar (every joint) or six values (θ1…θ6)::
 The default mismatch, and why it is "moderate":
 
 * payload: the 0.36 kg vessel (0.12 kg glass + 0.24 kg electrolyte, the scene's default)
-  held at the TCP, which the controller's model does not know (``model_payload_mass`` 0);
+  held at the TCP, which the controller's model does not know (``model_payload_mass`` 0).
+  In a task the vessel is physically in the fingers; the tuner and the controller benchmark
+  emulate it with ``payload_mass`` (:func:`executive.tune.load_task` sets it to the scene's
+  vessel mass);
 * link masses and inertias 5 % heavier than the URDF (a typical CAD-vs-real spread);
 * joint friction (viscous b, Coulomb τ_c) scaled with each joint's inertia so every joint
   sees a friction acceleration of the same order (≈ 1 rad/s²): b = (0.5, 0.5, 0.3, 0.05,
@@ -119,7 +122,10 @@ class ForcePulseSpec(Frozen):
 class PlantSpec(Frozen):
     """How the simulated robot differs from the controller's model. Defaults: moderate (module docstring)."""
 
-    payload_mass: NonNegFloat = 0.36  #: what the gripper really holds (kg)
+    #: an emulated payload (kg) for runs with nothing physical in the hand (tuning, bench/controllers.py):
+    #: the plant applies its weight and inertial force at the TCP. The executive carries the real
+    #: vessel in PyBullet and requires 0 here.
+    payload_mass: NonNegFloat = 0.0
     payload_com_tcp: Vec3 = (0.0, 0.0, 0.0)  #: its centre of mass in the TCP frame (m)
     model_payload_mass: NonNegFloat = 0.0  #: what the controller's model believes it holds (kg)
     link_mass_scale: PosFloat = 1.05  #: plant link masses and inertias ÷ the URDF's

@@ -1,0 +1,135 @@
+"""Safety monitors: evaluated every control cycle while a step moves the arm.
+
+Each cycle reads the simulated state once (:class:`Sample`) and checks it against the task's
+:class:`~executive.task.SafetySpec`. A trip is an :class:`~executive.outcome.Outcome` with
+its reason and a one-line detail ("liquid tilt 23.1° > 20.0° at t = 12.31 s"); the step
+that is running ends with it.
+
+What is measured, and how:
+* vessel tilt — the angle between the vessel's axis and world z;
+* liquid-surface tilt — the angle between the vessel's axis and the apparent gravity
+  ``g − a`` (a: the vessel's acceleration, the backward difference of its CoM velocity,
+  low-pass filtered at ``acceleration_filter`` Hz: contact micro-impacts at 1 kHz are not
+  something a liquid follows). Equals ≈ tilt + atan(|a_lat| / (g + a_z)) for small tilts;
+* glass force — the normal contact force on the vessel from everything except the pads;
+* grip force — the larger of the two pads' normal forces on the vessel;
+* tracking error — max |q − q_d| over the joints;
+* torque saturation — the controller's output clipped continuously for longer than allowed;
+* numerical faults — NaN/Inf in the measured state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from executive.outcome import Outcome, Reason
+from executive.task import SafetySpec
+from executive.world import World
+
+__all__ = ["Sample", "SafetyMonitor"]
+
+_PADS = ("hande_left_finger", "hande_right_finger")
+
+
+@dataclass(frozen=True, slots=True)
+class Sample:
+    """The vessel's state in one cycle (SI units)."""
+
+    t: float
+    tilt: float  #: rad
+    liquid_tilt: float  #: rad
+    acceleration: np.ndarray  #: filtered, m/s², (3,)
+    glass_force: float  #: N, from anything but the pads
+    grip_force: float  #: N, the larger pad force
+    pads_in_contact: int  #: 0, 1 or 2
+    axis: np.ndarray  #: vessel axis in the world, (3,)
+
+
+class SafetyMonitor:
+    """Per-cycle checks on the world.
+
+    Args:
+        spec: the limits.
+        world: the simulated cell.
+        gravity: m/s².
+    """
+
+    def __init__(self, spec: SafetySpec, world: World, gravity: float) -> None:
+        self.spec = spec
+        self.world = world
+        self.g = np.array([0.0, 0.0, -gravity])
+        self.spill = math.radians(spec.spill_tilt_deg)
+        self.max_tilt = math.radians(spec.vessel_tilt_deg)
+        dt = world.dt
+        self._alpha = 1.0 - math.exp(-2.0 * math.pi * spec.acceleration_filter * dt)
+        self._v_prev: np.ndarray | None = None
+        self._a = np.zeros(3)
+        self._sat_cycles = 0
+        self._sat_limit = max(1, int(round(spec.saturation_time / dt)))
+        self.peaks = {"tilt": 0.0, "liquid_tilt": 0.0, "acceleration": 0.0, "glass_force": 0.0, "grip_force": 0.0}
+
+    def reset_motion(self) -> None:
+        """Forget the saturation run (a new motion starts); the acceleration filter keeps its state."""
+        self._sat_cycles = 0
+
+    def sample(self) -> Sample:
+        """Read the vessel's state now and update the peaks."""
+        w = self.world
+        _, R = w.body_pose("vessel")
+        v, _ = w.body_velocity("vessel")
+        if self._v_prev is not None:
+            a_raw = (v - self._v_prev) / w.dt
+            self._a += self._alpha * (a_raw - self._a)
+        self._v_prev = v
+        axis = R[:, 2]
+        tilt = math.acos(max(-1.0, min(1.0, float(axis[2]))))
+        g_app = self._a - self.g  # the liquid's "up": opposite the apparent gravity g − a
+        n = float(np.linalg.norm(g_app))
+        liquid = math.acos(max(-1.0, min(1.0, float(axis @ g_app) / n))) if n > 1e-9 else math.pi
+        glass, pads = 0.0, [0.0, 0.0]
+        for body, link, f in w.normal_forces("vessel"):
+            if body == "robot" and link in _PADS:
+                pads[_PADS.index(link)] += f
+            else:
+                glass += f
+        s = Sample(w.time, tilt, liquid, self._a.copy(), glass, max(pads), sum(1 for f in pads if f > 0.5), axis)
+        pk = self.peaks
+        pk["tilt"] = max(pk["tilt"], tilt)
+        pk["liquid_tilt"] = max(pk["liquid_tilt"], liquid)
+        pk["acceleration"] = max(pk["acceleration"], float(np.linalg.norm(self._a)))
+        pk["glass_force"] = max(pk["glass_force"], glass)
+        pk["grip_force"] = max(pk["grip_force"], s.grip_force)
+        return s
+
+    def check(self, s: Sample, q: np.ndarray, q_ref: np.ndarray, saturated: bool) -> Outcome | None:
+        """The first limit this cycle breaks, or ``None``."""
+        sp = self.spec
+        if not np.isfinite(q).all():
+            return Outcome.fail(Reason.NUMERICAL_FAULT, f"non-finite joint state at t = {s.t:.3f} s")
+        err = float(np.max(np.abs(q - q_ref)))
+        if err > sp.tracking_error:
+            j = int(np.argmax(np.abs(q - q_ref)))
+            return Outcome.fail(Reason.TRACKING_ERROR, f"joint {j + 1} tracking error {err:.4f} rad > "
+                                f"{sp.tracking_error:.4f} rad at t = {s.t:.3f} s", tracking_error=err)
+        self._sat_cycles = self._sat_cycles + 1 if saturated else 0
+        if self._sat_cycles >= self._sat_limit:
+            return Outcome.fail(Reason.TORQUE_SATURATION, f"torque saturated for {sp.saturation_time:.2f} s "
+                                f"at t = {s.t:.3f} s")
+        if s.tilt > self.max_tilt:
+            return Outcome.fail(Reason.SPILL_RISK, f"vessel tilt {math.degrees(s.tilt):.1f}° > "
+                                f"{sp.vessel_tilt_deg:.1f}° at t = {s.t:.2f} s", tilt_deg=math.degrees(s.tilt))
+        if s.liquid_tilt > self.spill:
+            return Outcome.fail(Reason.SPILL_RISK, f"liquid surface tilt {math.degrees(s.liquid_tilt):.1f}° > "
+                                f"{sp.spill_tilt_deg:.1f}° at t = {s.t:.2f} s (vessel tilt "
+                                f"{math.degrees(s.tilt):.1f}°, |a| {np.linalg.norm(s.acceleration):.2f} m/s²)",
+                                liquid_tilt_deg=math.degrees(s.liquid_tilt))
+        if s.glass_force > sp.glass_force:
+            return Outcome.fail(Reason.GLASS_OVERLOAD, f"contact force on the glass {s.glass_force:.1f} N > "
+                                f"{sp.glass_force:.1f} N at t = {s.t:.2f} s", glass_force_n=s.glass_force)
+        if s.grip_force > sp.grip_force:
+            return Outcome.fail(Reason.GLASS_OVERLOAD, f"grip force {s.grip_force:.1f} N > {sp.grip_force:.1f} N "
+                                f"at t = {s.t:.2f} s", grip_force_n=s.grip_force)
+        return None

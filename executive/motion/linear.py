@@ -1,0 +1,110 @@
+"""Straight-line TCP trajectories: a jerk-limited profile along the line, exact joint derivatives.
+
+:func:`~executive.motion.ik.cartesian_path` validates the line (reachable, ≤ 1 mm off,
+collision-free) as joint waypoints. This module times it:
+
+1. the joint path as a function of the line parameter s ∈ [0, 1] is a piecewise cubic
+   Hermite curve through IK solutions of the exact line poses at knots ``knot_spacing``
+   apart, with the analytic tangents ``dq/ds = J⁻¹ · V`` (V: the line's constant twist per
+   unit s, world-aligned) — so the TCP stays on the line to far below a micrometre;
+2. a 1-D Ruckig profile ``s(t)`` (rest to rest, within the line's speed / acceleration /
+   jerk) gives, per control sample, ``q = H(s)``, ``q̇ = H'(s)·ṡ``, ``q̈ = H''(s)·ṡ² + H'(s)·s̈``.
+
+The IK work scales with the line's length, not its duration.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+from ruckig import InputParameter, Result, Ruckig, Trajectory as RuckigTrajectory
+
+from executive.model import ArmModel
+from executive.motion.smoothing import Trajectory
+
+__all__ = ["line_trajectory"]
+
+ROTATION_AS_TRAVEL = 0.2  #: m of travel counted per rad of TCP rotation when a line also turns
+
+
+def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, speed: float, acceleration: float,
+                    jerk: float, dt: float, settle: float = 0.0, knot_spacing: float = 0.004) -> Trajectory:
+    """Time a validated straight-line joint path.
+
+    Args:
+        arm: the kinematic model.
+        path: joint waypoints along the line from :func:`cartesian_path`, (K, 6), first = start.
+        X_goal: the line's end pose (4, 4).
+        speed, acceleration, jerk: limits along the line (m/s, m/s², m/s³).
+        dt: control period (s).
+        settle: rest at the end (s).
+        knot_spacing: distance between exact IK knots (m).
+    """
+    P = np.asarray(path, float)
+    p0, R0 = arm.fk(P[0])
+    p1, R1 = np.asarray(X_goal[:3, 3], float), np.asarray(X_goal[:3, :3], float)
+    w_local = pin.log3(R0.T @ R1)
+    length = max(float(np.linalg.norm(p1 - p0)), ROTATION_AS_TRAVEL * float(np.linalg.norm(w_local)), 1e-9)
+    # --- q(s): knots, exact poses, analytic tangents
+    m = max(2, int(math.ceil(length / knot_spacing)) + 1)
+    s_k = np.linspace(0.0, 1.0, m)
+    V = np.r_[p1 - p0, R0 @ w_local]  # twist per unit s, world-aligned (v of the TCP, ω)
+    Q, D = np.empty((m, 6)), np.empty((m, 6))
+    K = len(P) - 1
+    q = P[0].copy()
+    for i, s in enumerate(s_k):
+        u = s * K
+        j = min(int(u), K - 1) if K > 0 else 0
+        guess = P[j] + (u - j) * (P[j + 1] - P[j]) if K > 0 else P[0]
+        q = _refine(arm, guess if i == 0 or np.max(np.abs(guess - q)) > 0.05 else q, pin.SE3(R0 @ pin.exp3(s * w_local), p0 + s * (p1 - p0)))
+        Q[i] = q
+        J = arm.tcp_jacobian(q)
+        D[i] = np.linalg.solve(J, V)
+    # --- s(t)
+    inp = InputParameter(1)
+    inp.current_position, inp.target_position = [0.0], [length]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [speed], [acceleration], [jerk]
+    prof = RuckigTrajectory(1)
+    if Ruckig(1).calculate(inp, prof) not in (Result.Working, Result.Finished):  # pragma: no cover
+        raise ValueError("ruckig could not time a straight line")
+    n = int(math.ceil(prof.duration / dt)) + 1 + int(round(settle / dt))
+    t = np.arange(n) * dt
+    sv = np.empty((n, 3))
+    for k in range(n):
+        pos, vel, acc = prof.at_time(min(t[k], prof.duration))
+        sv[k] = (pos[0] / length, vel[0] / length, acc[0] / length)
+    sv[t >= prof.duration] = (1.0, 0.0, 0.0)
+    s, sd, sdd = np.clip(sv[:, 0], 0.0, 1.0), sv[:, 1], sv[:, 2]
+    # --- evaluate the Hermite curve
+    h = 1.0 / (m - 1)
+    i = np.minimum((s / h).astype(int), m - 2)
+    x = (s - s_k[i]) / h
+    x2, x3 = x * x, x * x * x
+    h00, h10, h01, h11 = 2 * x3 - 3 * x2 + 1, x3 - 2 * x2 + x, -2 * x3 + 3 * x2, x3 - x2
+    d00, d10, d01, d11 = (6 * x2 - 6 * x) / h, 3 * x2 - 4 * x + 1, (-6 * x2 + 6 * x) / h, 3 * x2 - 2 * x
+    e00, e10, e01, e11 = (12 * x - 6) / h**2, (6 * x - 4) / h, (-12 * x + 6) / h**2, (6 * x - 2) / h
+    q0, q1, m0, m1 = Q[i], Q[i + 1], D[i], D[i + 1]
+    qs = h00[:, None] * q0 + (h * h10)[:, None] * m0 + h01[:, None] * q1 + (h * h11)[:, None] * m1
+    dq = d00[:, None] * q0 + d10[:, None] * m0 + d01[:, None] * q1 + d11[:, None] * m1
+    ddq = e00[:, None] * q0 + e10[:, None] * m0 + e01[:, None] * q1 + e11[:, None] * m1
+    qd = dq * sd[:, None]
+    qdd = ddq * (sd * sd)[:, None] + dq * sdd[:, None]
+    qs[-1], qd[-1], qdd[-1] = Q[-1], 0.0, 0.0
+    jerk_ = np.vstack([np.zeros((1, 6)), np.diff(qdd, axis=0) / dt])
+    return Trajectory(t, qs, qd, qdd, jerk_)
+
+
+def _refine(arm: ArmModel, q: np.ndarray, target: pin.SE3, iters: int = 8, tol: float = 1e-10) -> np.ndarray:
+    """Newton steps (DLS with a vanishing λ) onto ``target``; the seed is already within millimetres."""
+    m, d, f = arm.model, arm.data, arm.tcp_frame
+    q = q.copy()
+    for _ in range(iters):
+        pin.framesForwardKinematics(m, d, q)
+        e = pin.log6(d.oMf[f].actInv(target)).vector
+        if float(e @ e) < tol * tol:
+            break
+        J = pin.computeFrameJacobian(m, d, q, f, pin.LOCAL)
+        q = q + J.T @ np.linalg.solve(J @ J.T + 1e-12 * np.eye(6), e)
+    return q

@@ -1,0 +1,302 @@
+"""The task's steps, each a container of sub-states, and the physical checks that end them.
+
+Every sub-state is a :class:`~executive.machine.Leaf` doing one thing on the
+:class:`~executive.episode.Episode` (plan a transit, follow a line, close the gripper,
+verify). A step is a :class:`~executive.machine.Sequence` of them; the task is a Sequence
+of steps. Success is always read off the simulated state — contacts on both pads, where
+the vessel is, how far the sash is open — never assumed from a command having run.
+
+Sash: the handle bar is gripped from above and below and moved along the rail (up to open,
+down to close). Vessel: gripped across its diameter, approached horizontally.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+
+from executive.episode import Episode
+from executive.machine import Abort, Leaf, Retry, Sequence
+from executive.monitors import Sample
+from executive.motion.collision import FINGERS, HANDLE_GRIP
+from executive.outcome import Outcome, Reason
+from executive.task import STEP_NAMES, PolicySpec, TaskSpec
+
+__all__ = ["build_task", "STEP_BUILDERS"]
+
+VESSEL_NEAR = frozenset((f, "vessel") for f in FINGERS)  # the fingers straddle the free vessel by design
+OPEN = 0.025  #: fingers fully open (m each)
+SASH_TOL = 0.005  #: sash position tolerance for "open" / "closed" (m)
+SASH_FOLLOW = 0.015  #: the sash may lag the hand by this much while moved (m)
+SEAT_TOL = 0.003  #: vessel bottom within this of the socket floor counts as seated (m)
+HOME_TOL = 0.005  #: vessel back within this of its place in the station (m)
+UPRIGHT = math.radians(3.0)  #: seated / returned vessel tilt tolerance
+
+
+class Do(Leaf[Episode]):
+    """A sub-state whose work is one call on the episode."""
+
+    def __init__(self, name: str, fn: Callable[[Episode], Outcome]) -> None:
+        super().__init__(name)
+        self.fn = fn
+
+    def run(self, ep: Episode) -> Outcome:
+        return self.fn(ep)
+
+
+# ---------------------------------------------------------------------------- sensing
+def _pad_forces(ep: Episode, body: str, link: str | None = None) -> tuple[float, float]:
+    out = []
+    for pad in FINGERS:
+        out.append(sum(c.normal_force for c in ep.world.contacts("robot", body, link_a=pad)
+                       if link is None or c.link_b == link))
+    return out[0], out[1]
+
+
+def _vessel_bottom(ep: Episode) -> np.ndarray:
+    return ep.world.body_pose("vessel")[0]
+
+
+def _tilt(ep: Episode) -> float:
+    R = ep.world.body_pose("vessel")[1]
+    return math.acos(max(-1.0, min(1.0, float(R[2, 2]))))
+
+
+def _grasp_lost(ep: Episode, s: Sample) -> Outcome | None:
+    """While carrying: the vessel must stay between both pads."""
+    if s.pads_in_contact < 2:
+        p = _vessel_bottom(ep)
+        return Outcome.fail(Reason.GRASP_LOST, f"vessel left the fingers at t = {s.t:.2f} s "
+                            f"({s.pads_in_contact} pad(s) in contact, bottom at z = {p[2]:.3f} m)")
+    return None
+
+
+# ---------------------------------------------------------------------------- gripper
+def close_on(body: str, link: str | None, min_force: float) -> Callable[[Episode], Outcome]:
+    def fn(ep: Episode) -> Outcome:
+        out = ep.gripper(0.0)
+        if not out.success:
+            return out
+        left, right = _pad_forces(ep, body, link)
+        d = float(ep.world.finger_state()[0][0])
+        if left < min_force or right < min_force:
+            return Outcome.fail(Reason.GRASP_MISSED, f"pads on the {link or body}: {left:.1f} N / {right:.1f} N "
+                                f"(< {min_force:.0f} N) with the fingers at {2 * (0.015 + d) * 1e3:.1f} mm",
+                                left_n=left, right_n=right)
+        return Outcome.ok(f"gripped with {left:.1f} N / {right:.1f} N", left_n=left, right_n=right)
+    return fn
+
+
+def release(ep: Episode) -> Outcome:
+    return ep.gripper(OPEN)
+
+
+# ---------------------------------------------------------------------------- sash
+def _sash_follows(target: float) -> Callable[[Episode, Sample], Outcome | None]:
+    """While the hand moves the sash: the handle force stays within the limit and the sash follows."""
+    def check(ep: Episode, s: Sample) -> Outcome | None:
+        f = 0.0
+        for c in ep.world.contacts("robot", "station"):
+            if c.link_b == "sash":
+                f += float((-c.normal_force * c.normal - c.friction_force)[2])
+        lim = ep.task.safety.handle_force
+        opening = ep.world.sash_state()[0]
+        if abs(f) > lim:
+            return Outcome.fail(Reason.WINDOW_STUCK, f"handle force {abs(f):.1f} N > {lim:.1f} N with the sash at "
+                                f"{opening * 1e3:.0f} mm at t = {s.t:.2f} s", handle_force_n=abs(f))
+        hand = ep.world.tcp_pose()[0][2] - ep.layout.handle_closed_W[2]
+        if abs(hand - opening) > SASH_FOLLOW:
+            return Outcome.fail(Reason.WINDOW_STUCK, f"sash at {opening * 1e3:.0f} mm lags the hand at {hand * 1e3:.0f} mm "
+                                f"(> {SASH_FOLLOW * 1e3:.0f} mm) at t = {s.t:.2f} s")
+        ep.peak_handle_force = max(getattr(ep, "peak_handle_force", 0.0), abs(f))
+        return None
+    del target
+    return check
+
+
+def verify_sash(target: float) -> Callable[[Episode], Outcome]:
+    def fn(ep: Episode) -> Outcome:
+        out = ep.hold(0.5)  # it must stay where it was left
+        if not out.success:
+            return out
+        opening = ep.world.sash_state()[0]
+        if abs(opening - target) > SASH_TOL:
+            return Outcome.fail(Reason.WINDOW_STUCK, f"sash at {opening * 1e3:.1f} mm, {target * 1e3:.0f} ± "
+                                f"{SASH_TOL * 1e3:.0f} mm required", opening_m=opening)
+        return Outcome.ok(f"sash at {opening * 1e3:.1f} mm", opening_m=opening,
+                          peak_handle_force_n=getattr(ep, "peak_handle_force", 0.0))
+    return fn
+
+
+def _open_window(task: TaskSpec) -> list[Leaf]:
+    o = task.cartesian.window_opening
+    return [
+        Do("plan_to_handle", lambda ep: ep.transit(ep.geometry.pre_handle(ep.world.sash_state()[0]))),
+        Do("approach_handle", lambda ep: ep.line(ep.geometry.handle(ep.world.sash_state()[0]), allowed=tuple(HANDLE_GRIP))),
+        Do("grip_handle", close_on("station", "sash", 5.0)),
+        Do("lift_sash", lambda ep: ep.line(ep.geometry.handle(o), allowed=tuple(HANDLE_GRIP), check=_sash_follows(o),
+                                           collision_check=False)),
+        Do("release_handle", release),
+        Do("retreat_from_handle", lambda ep: ep.line(ep.geometry.pre_handle(o), allowed=tuple(HANDLE_GRIP))),
+        Do("verify_open", verify_sash(o)),
+    ]
+
+
+def _close_window(task: TaskSpec) -> list[Leaf]:
+    return [
+        Do("plan_to_handle", lambda ep: ep.transit(ep.geometry.pre_handle(ep.world.sash_state()[0]))),
+        Do("approach_handle", lambda ep: ep.line(ep.geometry.handle(ep.world.sash_state()[0]), allowed=tuple(HANDLE_GRIP))),
+        Do("grip_handle", close_on("station", "sash", 5.0)),
+        Do("lower_sash", lambda ep: ep.line(ep.geometry.handle(0.0), allowed=tuple(HANDLE_GRIP), check=_sash_follows(0.0),
+                                            collision_check=False)),
+        Do("release_handle", release),
+        Do("retreat_from_handle", lambda ep: ep.line(ep.geometry.pre_handle(0.0), allowed=tuple(HANDLE_GRIP))),
+        Do("verify_closed", verify_sash(0.0)),
+        Do("return_home", lambda ep: ep.transit(q_goal=np.array(ep.task.scene.robot.home))),
+    ]
+
+
+# ---------------------------------------------------------------------------- vessel
+def _grip_vessel(ep: Episode) -> Outcome:
+    out = close_on("vessel", None, 0.5 * ep.task.scene.gripper.grip_force)(ep)
+    if out.success:
+        ep.vessel_in_hand = True
+        ep.arm.set_payload(ep.plant.model_payload())  # what the controller's model believes it now holds
+    return out
+
+
+def _release_vessel(ep: Episode) -> Outcome:
+    out = release(ep)
+    ep.vessel_in_hand = False
+    ep.arm.set_payload(None)
+    if out.success:
+        left, right = _pad_forces(ep, "vessel")
+        if left > 0.5 or right > 0.5:
+            return Outcome.fail(Reason.GRASP_MISSED, f"the vessel is still pinched after opening ({left:.1f} N / {right:.1f} N)")
+    return out
+
+
+def verify_lifted(ep: Episode) -> Outcome:
+    p = _vessel_bottom(ep)
+    left, right = _pad_forces(ep, "vessel")
+    rise = p[2] - ep.layout.vessel_home_W[2]
+    if left < 0.5 or right < 0.5 or rise < 0.5 * 0.03:
+        return Outcome.fail(Reason.GRASP_LOST, f"vessel bottom {rise * 1e3:.1f} mm above the floor, pads "
+                            f"{left:.1f} N / {right:.1f} N", rise_m=rise)
+    return Outcome.ok(f"vessel lifted {rise * 1e3:.1f} mm, pads {left:.1f} N / {right:.1f} N", rise_m=rise)
+
+
+def _holder_rim(ep: Episode, s: Sample) -> Outcome | None:
+    """Lowering into the socket: touching the holder while still above its floor means the rim was struck."""
+    lost = _grasp_lost(ep, s)
+    if lost is not None:
+        return lost
+    f = ep.world.contact_force("vessel", "holder")
+    height = _vessel_bottom(ep)[2] - ep.layout.holder_seat_W[2]
+    if f > 0.5 and height > 0.005:
+        return Outcome.fail(Reason.HOLDER_COLLISION, f"vessel struck the holder rim with {f:.1f} N, "
+                            f"{height * 1e3:.1f} mm above the socket floor, at t = {s.t:.2f} s", force_n=f)
+    return None
+
+
+def verify_seated(ep: Episode) -> Outcome:
+    p = _vessel_bottom(ep)
+    seat = ep.layout.holder_seat_W
+    off = float(np.linalg.norm(p[:2] - seat[:2]))
+    dz = p[2] - seat[2]
+    tilt = _tilt(ep)
+    clear = ep.task.scene.holder.clearance
+    if dz > SEAT_TOL or off > clear + 0.001 or tilt > UPRIGHT:
+        return Outcome.fail(Reason.HOLDER_COLLISION, f"vessel not seated: {dz * 1e3:.1f} mm above the socket floor, "
+                            f"{off * 1e3:.1f} mm off-centre, tilt {math.degrees(tilt):.1f}°", height_m=dz, offset_m=off)
+    return Outcome.ok(f"seated {off * 1e3:.1f} mm off-centre, tilt {math.degrees(tilt):.2f}°", offset_m=off,
+                      tilt_deg=math.degrees(tilt))
+
+
+def verify_returned(ep: Episode) -> Outcome:
+    p = _vessel_bottom(ep)
+    home = ep.layout.vessel_home_W
+    off = float(np.linalg.norm(p[:2] - home[:2]))
+    dz = p[2] - home[2]
+    tilt = _tilt(ep)
+    if off > HOME_TOL or abs(dz) > SEAT_TOL or tilt > UPRIGHT:
+        return Outcome.fail(Reason.GRASP_LOST, f"vessel {off * 1e3:.1f} mm from its place, {dz * 1e3:.1f} mm above "
+                            f"the floor, tilt {math.degrees(tilt):.1f}° (tolerance {HOME_TOL * 1e3:.0f} mm)",
+                            offset_m=off)
+    return Outcome.ok(f"vessel back {off * 1e3:.1f} mm from its place, tilt {math.degrees(tilt):.2f}°", offset_m=off)
+
+
+def _grasp_vessel(task: TaskSpec) -> list[Leaf]:
+    near = tuple(VESSEL_NEAR)
+    return [
+        Do("plan_to_vessel", lambda ep: ep.transit(ep.geometry.pre_vessel())),
+        Do("approach_vessel", lambda ep: ep.line(ep.geometry.vessel_grasp(), allowed=near)),
+        Do("close_on_vessel", _grip_vessel),
+        Do("lift_vessel", lambda ep: ep.line(ep.geometry.vessel_lifted(), check=_grasp_lost)),
+        Do("verify_lifted", verify_lifted),
+        Do("retreat_with_vessel", lambda ep: ep.line(ep.geometry.pre_vessel(lifted=True), check=_grasp_lost)),
+    ]
+
+
+def _place_in_holder(task: TaskSpec) -> list[Leaf]:
+    near = tuple(VESSEL_NEAR)
+    return [
+        Do("carry_to_holder", lambda ep: ep.carry(ep.geometry.above_holder(), check=_grasp_lost)),
+        Do("lower_into_holder", lambda ep: ep.line(ep.geometry.holder_grasp(), check=_holder_rim, collision_check=False)),
+        Do("release_in_holder", _release_vessel),
+        Do("retreat_from_holder", lambda ep: ep.line(ep.geometry.holder_retreat(), allowed=near)),
+        Do("verify_seated", verify_seated),
+    ]
+
+
+def _return_vessel(task: TaskSpec) -> list[Leaf]:
+    near = tuple(VESSEL_NEAR)
+    return [
+        Do("plan_to_holder", lambda ep: ep.transit(ep.geometry.holder_retreat())),
+        Do("approach_vessel", lambda ep: ep.line(ep.geometry.holder_grasp(), allowed=near)),
+        Do("close_on_vessel", _grip_vessel),
+        Do("lift_from_holder", lambda ep: ep.line(ep.geometry.above_holder(), check=_grasp_lost, collision_check=False)),
+        Do("carry_to_station", lambda ep: ep.carry(ep.geometry.pre_vessel(lifted=True), check=_grasp_lost)),
+        Do("insert_vessel", lambda ep: ep.line(ep.geometry.vessel_lifted(), check=_grasp_lost)),
+        Do("lower_vessel", lambda ep: ep.line(ep.geometry.vessel_grasp(), check=_grasp_lost, collision_check=False)),
+        Do("release_vessel", _release_vessel),
+        Do("retreat_from_vessel", lambda ep: ep.line(ep.geometry.pre_vessel(), allowed=near)),
+        Do("verify_returned", verify_returned),
+    ]
+
+
+STEP_BUILDERS: dict[str, Callable[[TaskSpec], list[Leaf]]] = {
+    "open_window": _open_window,
+    "grasp_vessel": _grasp_vessel,
+    "place_in_holder": _place_in_holder,
+    "return_vessel": _return_vessel,
+    "close_window": _close_window,
+}
+assert tuple(STEP_BUILDERS) == STEP_NAMES
+
+
+class Step(Sequence[Episode]):
+    """A step: sets its deadline and resets its planning clock on entry."""
+
+    def __init__(self, name: str, children: list[Leaf], *, policy, timeout: float) -> None:
+        super().__init__(name, children, policy=policy)
+        self.timeout = timeout
+
+    def on_enter(self, ep: Episode) -> None:
+        ep.step_name = self.name
+        ep.step_deadline = ep.world.time + self.timeout
+        ep.plan_time = 0.0
+        ep.peak_handle_force = 0.0
+
+
+def _policy(p: PolicySpec):
+    return Retry(p.times) if p.mode == "retry" else Abort()
+
+
+def build_task(task: TaskSpec) -> Sequence[Episode]:
+    """The task's state machine: a Sequence of steps in the file's order."""
+    steps = [Step(s.name, STEP_BUILDERS[s.name](task), policy=_policy(task.policy_for(s)), timeout=s.timeout)
+             for s in task.steps]
+    return Sequence("task", steps)

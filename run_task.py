@@ -1,0 +1,108 @@
+#!/usr/bin/env python3
+"""Run a lab task on the simulated UR5e + Hand-E and report each step's outcome.
+
+    python run_task.py [--task PATH] [--controller {mbsmc,nmbsmc,pid}] [--seed N] [--gui]
+                       [--report DIR] [--quiet]
+
+Exit codes: 0 every step succeeded; 1 a step failed (or the run was interrupted);
+2 invalid input (bad flag, unreadable or invalid task file, missing asset).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+DEFAULT_TASK = ROOT / "tasks" / "electrolyte_transfer.yaml"
+CONTROLLERS = ("mbsmc", "nmbsmc", "pid")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, no usage dump
+        sys.stderr.write(f"run_task.py: error: {message}\n")
+        raise SystemExit(2)
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = _Parser(description="Run a pick-and-place lab task (open the window, grasp the vessel, place it in the "
+                            "holder, return it, close the window) in PyBullet with the chosen torque controller.")
+    p.add_argument("--task", type=Path, default=DEFAULT_TASK,
+                   help="task file (YAML); default: tasks/electrolyte_transfer.yaml")
+    p.add_argument("--controller", choices=CONTROLLERS,
+                   help="joint torque controller; default: the task's controller.name, else mbsmc")
+    p.add_argument("--seed", type=int, help="seed for every random draw (planner, noise); default: the task's seed")
+    p.add_argument("--gui", action="store_true", help="show PyBullet's GUI, paced to real time (needs a display)")
+    p.add_argument("--report", type=Path, metavar="DIR", help="write DIR/report.json (also after a failure or Ctrl-C)")
+    p.add_argument("--quiet", action="store_true", help="no live progress; only the final table")
+    args = p.parse_args(argv)
+    if args.seed is not None and args.seed < 0:
+        p.error(f"--seed: must be ≥ 0, got {args.seed}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    from executive.errors import ExecutiveError, SpecError
+    from executive.machine import Entered, Exited
+    from executive.outcome import Reason
+    from executive.report import report_dict, skipped_report, step_table, write_report
+    from executive.runner import run_task
+    from executive.task import load_task
+
+    try:
+        task, digest = load_task(args.task)
+    except SpecError as exc:
+        sys.stderr.write(f"run_task.py: invalid task: {exc}\n")
+        return 2
+    if args.seed is not None:
+        task = task.model_copy(update={"seed": args.seed})
+    controller = args.controller or task.controller.name
+    task_path = str(args.task)
+
+    def progress(path: str, event) -> None:
+        if args.quiet:
+            return
+        parts = path.split("/")
+        if isinstance(event, Entered) and len(parts) == 3:
+            sys.stderr.write(f"[t = {event.t:7.2f} s] {parts[1]:16s} {parts[2]}\n")
+        elif isinstance(event, Exited) and len(parts) == 2 and event.record.outcome.reason is not Reason.SKIPPED:
+            o = event.record.outcome
+            mark = "ok" if o.success else f"FAILED {o.reason.value}: {o.detail}"
+            sys.stderr.write(f"[t = {event.record.t_end:7.2f} s] {parts[1]:16s} -> {mark}\n")
+
+    if not args.quiet:
+        sys.stderr.write(f"task {task_path} · controller {controller} · seed {task.seed}\n")
+    wall0 = time.perf_counter()
+    try:
+        result = run_task(task, controller=controller, gui=args.gui, progress=progress)
+    except ExecutiveError as exc:  # a fault (missing asset, simulator failure): say it in one line
+        sys.stderr.write(f"run_task.py: {exc}\n")
+        if args.report:
+            write_report(skipped_report(task, task_path=task_path, task_sha256=digest, controller=controller,
+                                        reason=Reason.NUMERICAL_FAULT, detail=str(exc),
+                                        wall_time_s=time.perf_counter() - wall0), args.report)
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("run_task.py: interrupted before a result was available\n")
+        if args.report:
+            write_report(skipped_report(task, task_path=task_path, task_sha256=digest, controller=controller,
+                                        reason=Reason.INTERRUPTED, detail="interrupted before the first step",
+                                        wall_time_s=time.perf_counter() - wall0), args.report)
+        return 1
+    report = report_dict(result, task_path=task_path, task_sha256=digest)
+    if args.report:
+        path = write_report(report, args.report)
+    print(step_table(report["steps"]))
+    print(f"\n{'SUCCESS' if result.success else 'FAILED'} · {controller} · seed {task.seed} · "
+          f"simulated {result.sim_time_s:.1f} s in {result.wall_time_s:.1f} s wall "
+          f"({report['real_time_factor'] or 0:.1f}x real time, planning {result.plan_time_s:.1f} s)")
+    if args.report:
+        print(f"report: {path}")
+    return 0 if result.success else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
