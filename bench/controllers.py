@@ -66,7 +66,7 @@ def main() -> None:
     home = np.array(task.scene.robot.home)
     ref = Reference.excursion(home, dt=task.sim.time_step, duration=10.0)
     model = ArmModel()
-    runs = {"mbsmc": None, "nmbsmc": TUNED["nmbsmc"], "pid": TUNED["pid"], "nmbsmc@paper": None}
+    runs = {"mbsmc": None, "nmbsmc": TUNED["nmbsmc"], "pid": TUNED["pid"], "nmbsmc@paper": {"P1": 100.0, "P2": 1.0, "P3": 60.0}}
     out: dict[str, dict] = {}
     np.set_printoptions(linewidth=140, formatter={'float': '{:.2e}'.format})
     print(f"reference: {ref.duration:.1f} s excursion around home, plant: {task.plant!r}")

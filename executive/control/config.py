@@ -36,7 +36,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from executive.spec import Frozen, Vec3
 
-__all__ = ["Gain", "SMCGains", "PIDGains", "ControllerSpec", "ForcePulseSpec", "PlantSpec"]
+__all__ = ["Gain", "SMCGains", "NMBSMCGains", "PIDGains", "ControllerSpec", "ForcePulseSpec", "PlantSpec"]
 
 PosFloat = Annotated[float, Field(gt=0)]
 NonNegFloat = Annotated[float, Field(ge=0)]
@@ -63,6 +63,19 @@ class SMCGains(Frozen):
             if min(_values(getattr(self, k))) <= 0:
                 raise ValueError(f"{k}: must be > 0, got {getattr(self, k)}")
         return self
+
+
+class NMBSMCGains(SMCGains):
+    """NMBSMC's gains. Without a model its terms are torques (N·m/rad, N·m), so the paper's
+    100/1/60 — tuned for the model-based law, where they act through M(q) — are not
+    transferable: at 1 kHz they make wrist 3 (≈ 1.1·10⁻³ kg·m²) unstable. Defaults: the
+    same PSO as the other laws (see :class:`PIDGains`), two joint groups θ1–θ3 / θ4–θ6.
+    Reproduce: ``python -m executive.tune --controller nmbsmc --particles 10 --iterations 10``.
+    """
+
+    P1: Gain = (9.481, 9.481, 9.481, 12.93, 12.93, 12.93)
+    P2: Gain = (0.02863, 0.02863, 0.02863, 0.03414, 0.03414, 0.03414)
+    P3: Gain = (1000.0, 1000.0, 1000.0, 20.19, 20.19, 20.19)
 
 
 class PIDGains(Frozen):

@@ -55,7 +55,7 @@ import numpy as np
 import pinocchio as pin
 
 from executive.control.base import Controller, per_joint
-from executive.control.config import SMCGains
+from executive.control.config import NMBSMCGains, SMCGains
 from executive.model import ArmModel
 
 __all__ = ["MBSMC", "NMBSMC"]
@@ -130,6 +130,7 @@ class NMBSMC(_SlidingMode):
     """Non-model-based SMC, restoring sign: U = −P1·e − P3·s(σ) (N·m; P1 in N·m/rad, P3 in N·m)."""
 
     name = "nmbsmc"
+    Gains: ClassVar[type[SMCGains]] = NMBSMCGains
 
     def _law(self, q, qd, q_ref, qd_ref, qdd_ref, dt):
         s = self._surface(q, qd, q_ref, qd_ref)
