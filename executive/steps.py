@@ -33,6 +33,8 @@ SASH_FOLLOW = 0.015  #: the sash may lag the hand by this much while moved (m)
 SEAT_TOL = 0.003  #: vessel bottom within this of the socket floor counts as seated (m)
 HOME_TOL = 0.005  #: vessel back within this of its place in the station (m)
 UPRIGHT = math.radians(3.0)  #: seated / returned vessel tilt tolerance
+SET_DOWN = 0.002  #: a vessel is lowered to this height above its support, then released (m): pressing it
+#: onto the floor with the arm's stiffness would load the glass, the last 2 mm it drops gently
 
 
 class Do(Leaf[Episode]):
@@ -62,6 +64,27 @@ def _vessel_bottom(ep: Episode) -> np.ndarray:
 def _tilt(ep: Episode) -> float:
     R = ep.world.body_pose("vessel")[1]
     return math.acos(max(-1.0, min(1.0, float(R[2, 2]))))
+
+
+def _in_hand(ep: Episode, X_nominal: np.ndarray) -> np.ndarray:
+    """A goal for the TCP that puts the *held vessel* where the nominal grasp would.
+
+    The fingers centre the vessel across the pads but not along them, and the approach
+    leaves millimetres of error: the vessel's bottom is measured in the TCP frame (as the
+    cell's camera would see it) and the TCP goal shifted by the difference from nominal.
+    """
+    p_t, R_t = ep.world.tcp_pose()
+    r_meas = R_t.T @ (_vessel_bottom(ep) - p_t)
+    r_nom = ep.geometry.R_vessel.T @ np.array([0.0, 0.0, -ep.task.scene.vessel.grasp_height])
+    X = X_nominal.copy()
+    X[:3, 3] += X[:3, :3] @ (r_nom - r_meas)
+    return X
+
+
+def _raised(X: np.ndarray) -> np.ndarray:
+    X = X.copy()
+    X[2, 3] += SET_DOWN
+    return X
 
 
 def _grasp_lost(ep: Episode, s: Sample) -> Outcome | None:
@@ -243,8 +266,9 @@ def _grasp_vessel(task: TaskSpec) -> list[Leaf]:
 def _place_in_holder(task: TaskSpec) -> list[Leaf]:
     near = tuple(VESSEL_NEAR)
     return [
-        Do("carry_to_holder", lambda ep: ep.carry(ep.geometry.above_holder(), check=_grasp_lost)),
-        Do("lower_into_holder", lambda ep: ep.line(ep.geometry.holder_grasp(), check=_holder_rim, collision_check=False)),
+        Do("carry_to_holder", lambda ep: ep.carry(_in_hand(ep, ep.geometry.above_holder()), check=_grasp_lost)),
+        Do("lower_into_holder", lambda ep: ep.line(_in_hand(ep, _raised(ep.geometry.holder_grasp())), check=_holder_rim,
+                                                   collision_check=False)),
         Do("release_in_holder", _release_vessel),
         Do("retreat_from_holder", lambda ep: ep.line(ep.geometry.holder_retreat(), allowed=near)),
         Do("verify_seated", verify_seated),
@@ -258,9 +282,10 @@ def _return_vessel(task: TaskSpec) -> list[Leaf]:
         Do("approach_vessel", lambda ep: ep.line(ep.geometry.holder_grasp(), allowed=near)),
         Do("close_on_vessel", _grip_vessel),
         Do("lift_from_holder", lambda ep: ep.line(ep.geometry.above_holder(), check=_grasp_lost, collision_check=False)),
-        Do("carry_to_station", lambda ep: ep.carry(ep.geometry.pre_vessel(lifted=True), check=_grasp_lost)),
-        Do("insert_vessel", lambda ep: ep.line(ep.geometry.vessel_lifted(), check=_grasp_lost)),
-        Do("lower_vessel", lambda ep: ep.line(ep.geometry.vessel_grasp(), check=_grasp_lost, collision_check=False)),
+        Do("carry_to_station", lambda ep: ep.carry(_in_hand(ep, ep.geometry.pre_vessel(lifted=True)), check=_grasp_lost)),
+        Do("insert_vessel", lambda ep: ep.line(_in_hand(ep, ep.geometry.vessel_lifted()), check=_grasp_lost)),
+        Do("lower_vessel", lambda ep: ep.line(_in_hand(ep, _raised(ep.geometry.vessel_grasp())), check=_grasp_lost,
+                                              collision_check=False)),
         Do("release_vessel", _release_vessel),
         Do("retreat_from_vessel", lambda ep: ep.line(ep.geometry.pre_vessel(), allowed=near)),
         Do("verify_returned", verify_returned),
