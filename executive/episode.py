@@ -135,6 +135,13 @@ class Episode:
         return Attached(v.radius, v.height, X)
 
     # ------------------------------------------------------------------ motions
+    def reach(self, X_goal: np.ndarray) -> Outcome:
+        """Is there a joint solution for ``X_goal`` (kinematics and joint limits; obstacles are the planner's)?"""
+        t0 = time.perf_counter()
+        out, _ = solve_ik(self.kin, X_goal, self.q_hold, cfg=self.task.planning.ik, seed=int(self.rng.integers(2**31)))
+        self.plan_time += time.perf_counter() - t0
+        return out
+
     def transit(self, X_goal: np.ndarray | None = None, *, q_goal: np.ndarray | None = None,
                 check: CycleCheck | None = None) -> Outcome:
         """Move to a goal pose (or joint goal) through free space: IK → RRT* → Ruckig → track."""
@@ -267,7 +274,7 @@ class Episode:
             log.vessel_acc.append(s.acceleration)
             log.glass_force.append(s.glass_force)
             log.grip_force.append(s.grip_force)
-            trip = mon.check(s, q, q_r[k], bool(ctrl.saturated.any()))
+            trip = mon.check(s, q, q_r[k], bool(ctrl.saturated.any()), self.vessel_in_hand)
             if trip is None and check is not None:
                 trip = check(self, s)
             if trip is None and world.time > self.step_deadline:

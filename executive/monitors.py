@@ -104,8 +104,13 @@ class SafetyMonitor:
         pk["grip_force"] = max(pk["grip_force"], s.grip_force)
         return s
 
-    def check(self, s: Sample, q: np.ndarray, q_ref: np.ndarray, saturated: bool) -> Outcome | None:
-        """The first limit this cycle breaks, or ``None``."""
+    def check(self, s: Sample, q: np.ndarray, q_ref: np.ndarray, saturated: bool, holding: bool) -> Outcome | None:
+        """The first limit this cycle breaks, or ``None``.
+
+        The liquid-surface limit applies while the vessel is held (the robot accelerates it);
+        a vessel standing on a support is checked for tilt only, so its settling on the floor
+        in the first milliseconds is not taken for sloshing.
+        """
         sp = self.spec
         if not np.isfinite(q).all():
             return Outcome.fail(Reason.NUMERICAL_FAULT, f"non-finite joint state at t = {s.t:.3f} s")
@@ -121,7 +126,7 @@ class SafetyMonitor:
         if s.tilt > self.max_tilt:
             return Outcome.fail(Reason.SPILL_RISK, f"vessel tilt {math.degrees(s.tilt):.1f}° > "
                                 f"{sp.vessel_tilt_deg:.1f}° at t = {s.t:.2f} s", tilt_deg=math.degrees(s.tilt))
-        if s.liquid_tilt > self.spill:
+        if holding and s.liquid_tilt > self.spill:
             return Outcome.fail(Reason.SPILL_RISK, f"liquid surface tilt {math.degrees(s.liquid_tilt):.1f}° > "
                                 f"{sp.spill_tilt_deg:.1f}° at t = {s.t:.2f} s (vessel tilt "
                                 f"{math.degrees(s.tilt):.1f}°, |a| {np.linalg.norm(s.acceleration):.2f} m/s²)",

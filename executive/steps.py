@@ -96,6 +96,13 @@ def _grasp_lost(ep: Episode, s: Sample) -> Outcome | None:
     return None
 
 
+def reachable(goal: Callable[[Episode], np.ndarray]) -> Callable[[Episode], Outcome]:
+    """IK for the step's goal pose before anything moves: an unreachable goal fails here, not halfway."""
+    def fn(ep: Episode) -> Outcome:
+        return ep.reach(goal(ep))
+    return fn
+
+
 # ---------------------------------------------------------------------------- gripper
 def close_on(body: str, link: str | None, min_force: float) -> Callable[[Episode], Outcome]:
     def fn(ep: Episode) -> Outcome:
@@ -156,6 +163,7 @@ def verify_sash(target: float) -> Callable[[Episode], Outcome]:
 def _open_window(task: TaskSpec) -> list[Leaf]:
     o = task.cartesian.window_opening
     return [
+        Do("solve_handle_ik", reachable(lambda ep: ep.geometry.handle(o))),
         Do("plan_to_handle", lambda ep: ep.transit(ep.geometry.pre_handle(ep.world.sash_state()[0]))),
         Do("approach_handle", lambda ep: ep.line(ep.geometry.handle(ep.world.sash_state()[0]), allowed=tuple(HANDLE_GRIP))),
         Do("grip_handle", close_on("station", "sash", 5.0)),
@@ -254,6 +262,7 @@ def verify_returned(ep: Episode) -> Outcome:
 def _grasp_vessel(task: TaskSpec) -> list[Leaf]:
     near = tuple(VESSEL_NEAR)
     return [
+        Do("solve_grasp_ik", reachable(lambda ep: ep.geometry.vessel_grasp())),
         Do("plan_to_vessel", lambda ep: ep.transit(ep.geometry.pre_vessel())),
         Do("approach_vessel", lambda ep: ep.line(ep.geometry.vessel_grasp(), allowed=near)),
         Do("close_on_vessel", _grip_vessel),
@@ -266,6 +275,7 @@ def _grasp_vessel(task: TaskSpec) -> list[Leaf]:
 def _place_in_holder(task: TaskSpec) -> list[Leaf]:
     near = tuple(VESSEL_NEAR)
     return [
+        Do("solve_holder_ik", reachable(lambda ep: ep.geometry.holder_grasp())),
         Do("carry_to_holder", lambda ep: ep.carry(_in_hand(ep, ep.geometry.above_holder()), check=_grasp_lost)),
         Do("lower_into_holder", lambda ep: ep.line(_in_hand(ep, _raised(ep.geometry.holder_grasp())), check=_holder_rim,
                                                    collision_check=False)),

@@ -1,0 +1,86 @@
+"""The executive end to end on the simulated cell: successes, and failures that are outcomes."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import run_task
+from executive.outcome import Reason
+from executive.runner import run_task as run
+from executive.task import TaskSpec, load_task
+
+from conftest import DEFAULT_TASK
+
+pytestmark = pytest.mark.slow
+
+#: The first success-rate regression floor: MBSMC on the default task, these seeds, all five steps.
+REGRESSION_SEEDS = (7, 1, 2, 3)
+
+
+def _task(**updates) -> TaskSpec:
+    task, _ = load_task(DEFAULT_TASK)
+    doc = task.model_dump(mode="json")
+
+    def merge(base, upd):
+        for k, v in upd.items():
+            base[k] = merge(base.get(k, {}), v) if isinstance(v, dict) and isinstance(base.get(k), dict) else v
+        return base
+
+    return TaskSpec.model_validate_json(json.dumps(merge(doc, updates)), strict=True)
+
+
+@pytest.mark.parametrize("seed", REGRESSION_SEEDS)
+def test_mbsmc_completes_every_step_of_the_default_task(seed):
+    """MBSMC tracks to ~1e-3 rad: sash up, vessel out, into the holder, back, sash down — each checked physically."""
+    result = run(_task(seed=seed), controller="mbsmc", metrics=False)
+    failed = [(s.name, s.reason.value, s.detail) for s in result.steps if not s.success]
+    assert result.success, failed
+    assert [s.name for s in result.steps] == ["open_window", "grasp_vessel", "place_in_holder", "return_vessel", "close_window"]
+
+
+def test_a_vessel_out_of_reach_fails_grasp_vessel_with_ik_unreachable_and_skips_the_rest():
+    """A deep station puts the vessel 1.5 m out: the handle is reachable, the vessel is not."""
+    task = _task(scene={"bench": {"center_xy": [1.3, 0.0], "size_xy": [1.3, 1.6]},
+                        "station": {"depth": 0.95}, "vessel": {"xy": [1.55, 0.15]}})
+    result = run(task, metrics=False)
+    by = {s.name: s for s in result.steps}
+    assert by["open_window"].success
+    assert by["grasp_vessel"].reason is Reason.IK_UNREACHABLE, by["grasp_vessel"].detail
+    assert "mm" in by["grasp_vessel"].detail  # the remaining distance, with its unit
+    assert all(by[n].reason is Reason.SKIPPED for n in ("place_in_holder", "return_vessel", "close_window"))
+
+
+def test_a_sash_stiffer_than_the_arm_may_push_fails_open_window_with_window_stuck():
+    """60 N of guide friction exceeds the 35 N the executive may apply to the handle."""
+    task = _task(scene={"station": {"sash": {"friction": 60.0}}}, steps=["open_window", "grasp_vessel"])
+    result = run(task, metrics=False)
+    ow = result.steps[0]
+    assert ow.reason is Reason.WINDOW_STUCK, ow.detail
+    assert "N" in ow.detail and result.steps[1].reason is Reason.SKIPPED
+
+
+def test_a_spill_limit_below_what_the_lift_produces_fails_with_spill_risk():
+    """Lifting at 0.25 m/s² tilts the liquid's surface by ≈ 1.5°, more than a 0.5° limit allows."""
+    task = _task(safety={"spill_tilt_deg": 0.5}, steps=["open_window", "grasp_vessel"])
+    result = run(task, metrics=False)
+    assert result.steps[0].success
+    gv = result.steps[1]
+    assert gv.reason is Reason.SPILL_RISK, gv.detail
+    assert "°" in gv.detail and "t =" in gv.detail
+
+
+def test_run_task_writes_a_valid_report_even_when_a_step_fails(tmp_path):
+    """The report is written whatever happens; unreached steps are listed as skipped."""
+    bad = tmp_path / "stuck.yaml"
+    bad.write_text(DEFAULT_TASK.read_text().replace("friction: 6.0 ", "friction: 60.0"))
+    code = run_task.main(["--task", str(bad), "--report", str(tmp_path / "out"), "--quiet"])
+    rep = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert code == 1 and rep["success"] is False
+    assert [s["reason"] for s in rep["steps"]] == ["window_stuck"] + ["skipped"] * 4
+    for key in ("task", "controller", "seed", "sim_time_s", "wall_time_s", "task_sha256", "gains"):
+        assert key in rep
+    step = rep["steps"][0]
+    for key in ("name", "success", "reason", "detail", "t_start", "t_end", "plan_time_s", "metrics"):
+        assert key in step
