@@ -180,6 +180,24 @@ class World:
         for j in self.fingers:
             p.resetJointState(self.robot, j, FINGER_OPEN)
         self.set_gripper(FINGER_OPEN)
+        self._settle()
+
+    def _settle(self, seconds: float = 0.25) -> None:
+        """Let free bodies come to rest on their supports before the clock starts.
+
+        Generated poses put the vessel exactly on the floor; Bullet rests it on its collision
+        margin (≈ 1 mm higher), and without this the first cycles of a task would see it pop
+        up. The arm is held kinematically at its start configuration meanwhile (set-up, not a
+        task: the clock stays at 0).
+        """
+        q = [s[0] for s in self._p.getJointStates(self.robot, self.arm)]
+        for _ in range(int(round(seconds / self.dt))):
+            for j, v in zip(self.arm, q):
+                self._p.resetJointState(self.robot, j, v, 0.0)
+            self._p.applyExternalForce(self.station, self._sash, self._counterweight_vec, _ORIGIN, pb.LINK_FRAME)
+            self._p.stepSimulation()
+        for j, v in zip(self.arm, q):
+            self._p.resetJointState(self.robot, j, v, 0.0)
 
     # ------------------------------------------------------------------ lifecycle
     def close(self) -> None:

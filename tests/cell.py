@@ -77,8 +77,8 @@ def track(world: World, model: ArmModel, qs: np.ndarray, *, kp: float = 400.0, k
         worst = max(worst, float(np.abs(e).max()))
         tau = model.mass_matrix(q) @ (qdd_ref[k] - kp * e - kd * ed) + model.nonlinear_effects(q, qd)
         world.step(tau)
-        if on_step is not None:
-            on_step(k)
+        if on_step is not None and on_step(k):  # a callback returning True stops the motion
+            break
     return worst
 
 

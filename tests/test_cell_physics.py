@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from executive.model import ArmModel
-from executive.scene import build_scene
+from executive.model import ArmModel, Payload
+from executive.scene import build_scene, vessel_inertia
 from executive.world import World
 
 from cell import HOLDER_SEED, R_HANDLE, R_VESSEL, hold, ik, joint_reference, line_reference, track
@@ -121,6 +121,8 @@ def test_with_the_sash_closed_the_straight_approach_to_the_vessel_hits_the_glass
 def _lower_into_holder(offset_y: float) -> tuple[World, object, list[float]]:
     world, model, layout = _world()
     spec = layout.spec
+    m, zc, inertia = vessel_inertia(spec)  # the tracker knows what it holds: the TCP stays where IK put it
+    model = ArmModel(payload=Payload(m, (0.0, -(spec.vessel.grasp_height - zc), 0.0), np.diag(inertia).tolist()))
     seat = layout.holder_seat_W + [0.0, offset_y, 0.0]
     above = seat + [0.0, 0.0, 0.04]
     q0 = ik(model, above + [0.0, 0.0, spec.vessel.grasp_height], R_VESSEL, HOLDER_SEED)
@@ -131,7 +133,12 @@ def _lower_into_holder(offset_y: float) -> tuple[World, object, list[float]]:
     hold(world, model, q0, 0.4)
     down = line_reference(model, q0, seat + [0.0, 0.0, spec.vessel.grasp_height], dt=world.dt, v=0.05, a=0.3, j=3.0)
     force: list[float] = []
-    track(world, model, down, on_step=lambda _k: force.append(world.contact_force("vessel", "holder")))
+
+    def sense(_k: int) -> bool:  # stop pressing once the glass is loaded, as the executive's monitor does
+        force.append(world.contact_force("vessel", "holder"))
+        return force[-1] > 10.0 and world.body_pose("vessel")[0][2] > layout.holder_seat_W[2] + 0.005
+
+    track(world, model, down, on_step=sense)
     return world, layout, force
 
 
@@ -156,5 +163,6 @@ def test_an_offset_larger_than_the_clearance_strikes_the_rim_and_the_force_is_re
     world, layout, force = _lower_into_holder(0.007)
     p, _ = world.body_pose("vessel")
     assert max(force) > 5.0, f"rim contact force {max(force):.1f} N"
-    assert p[2] > layout.holder_seat_W[2] + 0.02, "the vessel must not have seated"
+    rim = layout.holder_seat_W[2] + layout.spec.holder.depth
+    assert abs(p[2] - rim) < 3e-3, f"the vessel stands on the rim: bottom {1e3 * (p[2] - rim):.1f} mm from the rim top"
     world.close()
