@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
 """Run a lab task on the simulated UR5e + Hand-E and report each step's outcome.
 
-    python run_task.py [--task PATH] [--controller {mbsmc,nmbsmc,pid}] [--seed N] [--gui]
+    python run_task.py [--task PATH] [--controller {mbsmc,nmbsmc,pid,all}] [--seed N] [--gui]
                        [--report DIR] [--quiet]
+
+``--controller all`` runs the three controllers one after the other on the same task, seed
+and disturbances and writes a comparison (tables, plots, keyframes) into ``--report DIR``.
 
 Exit codes: 0 every step succeeded; 1 a step failed (or the run was interrupted);
 2 invalid input (bad flag, unreadable or invalid task file, missing asset).
@@ -31,8 +34,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                             "holder, return it, close the window) in PyBullet with the chosen torque controller.")
     p.add_argument("--task", type=Path, default=DEFAULT_TASK,
                    help="task file (YAML); default: tasks/electrolyte_transfer.yaml")
-    p.add_argument("--controller", choices=CONTROLLERS,
-                   help="joint torque controller; default: the task's controller.name, else mbsmc")
+    p.add_argument("--controller", choices=(*CONTROLLERS, "all"),
+                   help="joint torque controller, or 'all' to compare the three (needs --report); "
+                        "default: the task's controller.name, else mbsmc")
     p.add_argument("--seed", type=int, help="seed for every random draw (planner, noise); default: the task's seed")
     p.add_argument("--gui", action="store_true", help="show PyBullet's GUI, paced to real time (needs a display)")
     p.add_argument("--report", type=Path, metavar="DIR", help="write DIR/report.json (also after a failure or Ctrl-C)")
@@ -40,11 +44,19 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args = p.parse_args(argv)
     if args.seed is not None and args.seed < 0:
         p.error(f"--seed: must be ≥ 0, got {args.seed}")
+    if args.controller == "all" and args.report is None:
+        p.error("--controller all: needs --report DIR (the comparison's files go there)")
+    if args.controller == "all" and args.gui:
+        p.error("--controller all: runs headless, drop --gui")
     return args
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    if args.controller == "all":
+        from executive.evaluation.compare import compare_main
+
+        return compare_main(args.task, seed=args.seed, report_dir=args.report, quiet=args.quiet)
     from executive.errors import ExecutiveError, SpecError
     from executive.machine import Entered, Exited
     from executive.outcome import Reason

@@ -206,8 +206,9 @@ def success_matrix(runs: Sequence[Any]) -> str:
             cells.append("—" if s is None else f"{_PASS} ok" if r == "ok" else "– skipped" if r == "skipped" else f"{_FAIL} {r}")
             if s is not None and r not in ("ok", "skipped"):
                 where = s.origin.split("/")[-1] if getattr(s, "origin", "") else n
+                detail = s.detail.removeprefix(f"{where}: ") or "(no detail)"  # the runner prefixes the origin
                 failures.append(f"- **{run.controller.upper()} · {n}** — `{r}` in `{where}` at t = {s.t_end:.2f} s: "
-                                f"{s.detail or '(no detail)'}")
+                                f"{detail}")
         ok = bool(run.steps) and all(_reason(s.reason) == "ok" for s in run.steps)
         rows.append([f"**{run.controller.upper()}**", *cells, "**success**" if ok else "**failed**"])
     text = _md_table(["controller", *names, "run"], rows, ["l", *["c"] * len(names), "c"])

@@ -1,0 +1,138 @@
+"""Compare mode: the paper-layout table from synthetic runs (fast) and a short real comparison (slow)."""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from executive.evaluation import paper
+from executive.evaluation.compare import (
+    CONTROLLERS, PAPER_ROWS, comparison_csv, comparison_markdown, compare_main, metric_cells, success_matrix,
+)
+from executive.outcome import Reason
+from executive.spec import load_yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@dataclass(frozen=True)
+class FakeStep:
+    name: str
+    reason: Reason
+    detail: str = ""
+    t_start: float = 0.0
+    t_end: float = 1.0
+    origin: str = ""
+    substates: tuple = ()
+
+
+@dataclass(frozen=True)
+class FakeRun:
+    controller: str
+    metrics: dict[str, Any]
+    steps: tuple[FakeStep, ...]
+    log: dict = field(default_factory=dict)
+    interrupted: bool = False
+    sim_time_s: float = 1.0
+    wall_time_s: float = 1.0
+
+
+def _metrics(scale: float) -> dict[str, Any]:
+    """Every paper row at ``scale`` times the paper's MBSMC simulation value."""
+    return {k: [v * scale for v in paper.SIMULATION["MBSMC"][k]] for k in PAPER_ROWS}
+
+
+def _runs() -> list[FakeRun]:
+    ok = (FakeStep("open_window", Reason.OK), FakeStep("grasp_vessel", Reason.OK, t_start=1, t_end=2))
+    return [
+        FakeRun("mbsmc", _metrics(0.5), ok),
+        FakeRun("nmbsmc", _metrics(1e3), (ok[0], FakeStep("grasp_vessel", Reason.SPILL_RISK, "tilt 21° > 20°", 1, 2,
+                                                          "task/grasp_vessel/lift"))),
+        FakeRun("pid", {}, (FakeStep("open_window", Reason.NUMERICAL_FAULT, "simulator gone"),
+                            FakeStep("grasp_vessel", Reason.SKIPPED, "not reached"))),
+    ]
+
+
+def test_every_paper_row_has_a_cell_for_every_axis_and_controller_even_without_metrics():
+    """The table must never lose a row: a run that could not run still shows every metric, as undefined."""
+    cells = metric_cells(_runs())
+    for key, (_label, axes) in PAPER_ROWS.items():
+        for c in CONTROLLERS:
+            got = {x.axis for x in cells if x.metric == key and x.controller == c}
+            assert got == {*axes, "max"}, (key, c)
+    assert all(x.value is None for x in cells if x.controller == "pid")
+
+
+def test_half_the_paper_value_passes_and_a_thousand_times_fails_with_the_ratio_exact():
+    """MBSMC's paper values are all below the RMSE threshold, so half of them passes; 1000× RMSE exceeds 5e-3 rad."""
+    cells = {(c.metric, c.controller, c.axis): c for c in metric_cells(_runs())}
+    half = cells[("joint_rmse_rad", "mbsmc", "θ2")]
+    assert half.passed is True and half.ratio == pytest.approx(0.5)
+    assert half.paper_simulation == paper.SIMULATION["MBSMC"]["joint_rmse_rad"][1]
+    big = cells[("joint_rmse_rad", "nmbsmc", "max")]
+    assert big.passed is False  # 1000 × 6e-4 rad = 0.6 rad > 5e-3 rad
+    assert big.value == pytest.approx(1e3 * max(paper.SIMULATION["MBSMC"]["joint_rmse_rad"]))
+    # the paper sets no threshold for steady-state error: no mark rather than an invented one
+    assert cells[("steady_state_error_rad", "mbsmc", "θ1")].passed is None
+
+
+def test_markdown_has_every_metric_row_for_every_controller_and_the_failure_reason():
+    """Each paper row label appears in both paper-layout blocks, with one sub-row per controller."""
+    md = comparison_markdown(_runs())
+    for key, (label, _axes) in PAPER_ROWS.items():
+        assert md.count(f"**{label}**") == 3, label  # ours, headline, ours · paper
+    for c in CONTROLLERS:
+        assert md.count(f"| {c.upper()} |") >= 3 * len(PAPER_ROWS)
+    assert "✗ spill_risk" in success_matrix(_runs()) and "tilt 21° > 20°" in md
+    assert "✓" in md and "✗" in md
+
+
+def test_csv_round_trips_one_row_per_cell_and_one_per_step():
+    """The CSV is tidy: every paper cell and every step outcome is one parseable row."""
+    rows = list(csv.DictReader(io.StringIO(comparison_csv(_runs()))))
+    n_cells = sum(len(axes) + 1 for _l, axes in PAPER_ROWS.values()) * len(CONTROLLERS)
+    assert sum(r["section"] == "paper_table" for r in rows) == n_cells
+    assert [r["value"] for r in rows if r["section"] == "outcome" and r["controller"] == "nmbsmc"] == ["ok", "spill_risk"]
+
+
+def _short_task(tmp_path: Path) -> Path:
+    doc, _ = load_yaml(ROOT / "tasks" / "electrolyte_transfer.yaml")
+    doc["steps"] = ["open_window"]
+    import yaml
+
+    path = tmp_path / "short.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+@pytest.mark.slow
+def test_compare_mode_on_a_short_task_writes_every_file_table_row_and_a_real_png(tmp_path: Path):
+    """Three ~15 s simulated runs of open_window: every report, table row, plot and keyframe must exist."""
+    out = tmp_path / "cmp"
+    rc = compare_main(_short_task(tmp_path), seed=3, report_dir=out, quiet=True)
+    assert rc == 0  # every run completed
+    md = (out / "comparison.md").read_text()
+    rows = list(csv.DictReader(io.StringIO((out / "comparison.csv").read_text())))
+    for c in CONTROLLERS:
+        assert (out / c / "report.json").stat().st_size > 0
+        assert (out / c / "keyframes" / "open_window.png").exists()
+        for key, (label, axes) in PAPER_ROWS.items():
+            got = [r for r in rows if r["section"] == "paper_table" and r["controller"] == c and r["metric"] == key]
+            assert len(got) == len(axes) + 1, (c, key)
+            if key != "steady_state_error_rad":  # the rest are defined on any run with motion
+                assert all(r["value"] for r in got), (c, key)
+        assert (out / "plots" / f"joints_{c}.png").exists()
+    for label, _axes in PAPER_ROWS.values():
+        assert md.count(f"**{label}**") == 3
+    pngs = sorted(out.rglob("*.png"))
+    assert len(pngs) == 3 + 3 + 3  # joints ×3, torques/tcp_path/timeline, a keyframe per controller
+    for p in pngs:
+        data = p.read_bytes()
+        assert data.startswith(PNG_MAGIC) and len(data) > 1000, p
+        assert p.relative_to(out).as_posix() in md  # every image is linked from the markdown
