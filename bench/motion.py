@@ -2,6 +2,8 @@
 
 Prints figures, then one JSON line. PyBullet is imported here (outside the package) only
 to compare with its built-in ``calculateInverseKinematics`` on a DIRECT client of its own.
+RRT* figures: the task's six transits × ``--runs`` seeds; ``rrt_first_solution_median_ms``
+and ``rrt_plan_median_ms`` over the runs where the straight edge was blocked and RRT* ran.
 Usage: python bench/motion.py [--runs N]
 """
 
@@ -26,7 +28,7 @@ R_VESSEL = np.column_stack([[0, 1, 0], [0, 0, 1], [1, 0, 0]]).astype(float)
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--runs", type=int, default=10, help="seeds per task query")
     ap.add_argument("--poses", type=int, default=500)
     args = ap.parse_args()
     doc, _ = load_yaml("tasks/electrolyte_transfer.yaml")
@@ -78,16 +80,25 @@ def main() -> None:
             c.is_valid(q)
     cc_us = 1e6 * (time.perf_counter() - t) / (5 * len(Q))
     print(f"collision check: {cc_us:.1f} µs ({c.n_pairs} pairs)")
-    # the task's queries
-    q_h = solve_ik(arm, pose(lay.handle_W(0.0) - 0.10 * lay.approach_W, R_HANDLE), home, checker=c)[1]
-    c_open = CollisionChecker(lay, sash_opening=spec.station.sash.travel * 0.9)
-    q_v = solve_ik(arm, pose(lay.vessel_home_W + [-0.15, 0, 0.05], R_VESSEL), home, checker=c_open)[1]
-    q_out = solve_ik(arm, pose(lay.vessel_home_W + [-0.35, 0, 0.08], R_VESSEL), q_v, checker=c_open)[1]
-    q_hold = solve_ik(arm, pose(lay.holder_seat_W + [0, 0, 0.20], R_VESSEL), q_out, checker=c_open)[1]
-    queries = [("home→pre-handle", c, home, q_h), ("pre-handle→pre-vessel", c_open, q_h, q_v),
-               ("pre-vessel→pre-handle", c_open, q_v, q_h), ("out-of-station→above-holder", c_open, q_out, q_hold),
-               ("above-holder→out-of-station", c_open, q_hold, q_out), ("pre-handle→home", c, q_h, home)]
-    firsts, totals, solved, n = [], [], 0, 0
+    # the task's six joint-space transits (IK seeded from the previous configuration, as the task does)
+    from executive.motion import Attached
+    from executive.poses import GraspGeometry
+    G, v = GraspGeometry(lay), spec.vessel
+    c_open = CollisionChecker(lay, sash_opening=0.25)
+    c_held = CollisionChecker(lay, sash_opening=0.25, vessel_W=None, finger_opening=0.020,
+                              attached=Attached.vessel_in_grasp(v.radius, v.height, v.grasp_height))
+    chain = [(G.pre_handle(0.0), c), (G.pre_handle(0.25), c_open), (G.pre_vessel(), c_open),
+             (G.pre_vessel(lifted=True), c_held), (G.above_holder(), c_held), (G.pre_vessel(), c_open),
+             (G.pre_handle(0.25), c_open), (G.pre_handle(0.0), c)]
+    qs, q_prev = [], home
+    for X, chk in chain:
+        q_prev = solve_ik(arm, X, q_prev, checker=chk)[1]
+        qs.append(q_prev)
+    queries = [("home→pre_handle", c, home, qs[0]), ("pre_handle→pre_vessel", c_open, qs[1], qs[2]),
+               ("pre_vessel_lifted→above_holder", c_held, qs[3], qs[4]),
+               ("above_holder→pre_vessel_lifted", c_held, qs[4], qs[3]),
+               ("pre_vessel→pre_handle", c_open, qs[5], qs[6]), ("pre_handle→home", c, qs[7], home)]
+    firsts, totals, solved, n, straight = [], [], 0, 0, 0
     sm_ms, ratios = [], []
     cfg = SmoothingConfig()
     for name, chk, a, b in queries:
@@ -102,8 +113,10 @@ def main() -> None:
                 print(f"  {name} seed {s}: {out.detail}")
                 continue
             solved += 1
-            firsts.append(out.metrics["first_solution_s"])
-            totals.append(out.metrics["plan_time_s"])
+            straight += out.metrics["straight_edge"]
+            if not out.metrics["straight_edge"]:  # RRT* timings only where RRT* ran
+                firsts.append(out.metrics["rrt_first_solution_s"])
+                totals.append(out.metrics["plan_time_s"])
             t = time.perf_counter()
             so, tr = smooth(path, cfg, checker=chk)
             sm_ms.append(1e3 * (time.perf_counter() - t))
@@ -117,6 +130,7 @@ def main() -> None:
         "rrt_first_solution_median_ms": 1e3 * float(np.median(firsts)) if firsts else None,
         "rrt_plan_median_ms": 1e3 * float(np.median(totals)) if totals else None,
         "rrt_solved_rate": solved / n if n else 0.0,
+        "straight_edge_rate": straight / n if n else 0.0, "rrt_runs": len(firsts),
         "smooth_ms_per_path": float(np.median(sm_ms)) if sm_ms else None,
         "duration_vs_stop_at_waypoints": float(np.median(ratios)) if ratios else None,
     }

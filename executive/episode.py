@@ -117,11 +117,12 @@ class Episode:
             vessel, attached = None, self._attached()
         else:
             vessel, attached = tuple(np.round(self.world.body_pose("vessel")[0], 3)), None
-        key = (opening, vessel, attached is not None, allowed)
+        fingers = round(float(self.world.finger_state()[0][0]), 3)
+        key = (opening, vessel, attached is not None, allowed, fingers)
         if key not in self._checkers:
             self._checkers[key] = CollisionChecker(
                 self.layout, sash_opening=opening, vessel_W=None if vessel is None else np.array(vessel),
-                attached=attached, padding=self.task.planning.padding, allowed=allowed)
+                attached=attached, finger_opening=fingers, padding=self.task.planning.padding, allowed=allowed)
         return self._checkers[key]
 
     def _attached(self) -> Attached:

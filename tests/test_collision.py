@@ -65,10 +65,17 @@ def test_straight_approach_through_the_closed_sash_hits_the_glass_and_open_sash_
 def test_a_held_vessel_is_allowed_to_touch_the_fingers_but_not_the_bench(lab):
     from executive.motion import Attached
     spec, layout = lab
-    X_TB = np.eye(4)
-    X_TB[:3, :3] = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0.0]])  # cylinder axis (z) along TCP y = world up
-    X_TB[:3, 3] = (0.0, -0.04, 0.0)
-    c = CollisionChecker(layout, attached=Attached(0.035, 0.095, X_TB), finger_opening=0.02)
+    c = CollisionChecker(layout, attached=Attached.vessel_in_grasp(0.035, 0.095, 0.055), finger_opening=0.02)
     q = np.array(spec.robot.home)
     assert c.first_collision(q) is None  # fingers squeeze the glass by design
     assert any("held" in n for n in c._names)
+    assert ("hande_body", "held") not in c.allowed  # the 70 mm fingers keep the palm off the glass
+
+
+def test_a_vessel_in_grasp_stands_upright_with_its_bottom_below_the_pads(lab):
+    # R_vessel puts the TCP's y axis along world +z: the cylinder's axis must be TCP +y, bottom 55 mm down
+    from executive.motion import Attached
+    a = Attached.vessel_in_grasp(0.035, 0.095, 0.055)
+    assert np.allclose(a.X_TB[:3, 2], [0, 1, 0]) and np.allclose(a.X_TB[:3, 3], [0, -0.055, 0])
+    top = a.X_TB[:3, :3] @ [0, 0, 0.095] + a.X_TB[:3, 3]
+    assert np.isclose(top[1], 0.040)  # the rim 40 mm above the pads

@@ -35,8 +35,10 @@ __all__ = ["Attached", "CollisionChecker", "FINGERS", "HANDLE_GRIP", "VESSEL_HEL
 FINGERS = ("hande_left_finger", "hande_right_finger")
 #: Allowed pairs while the handle bar is between the fingers (robot link prefix, scene prefix).
 HANDLE_GRIP: frozenset[tuple[str, str]] = frozenset((f, "station.sash") for f in FINGERS)
-#: Allowed pairs while the vessel is held: the fingers and the palm touch the glass by design.
-VESSEL_HELD: frozenset[tuple[str, str]] = frozenset((f, "held") for f in (*FINGERS, "hande_body"))
+#: Allowed pairs while the vessel is held: the pads squeeze the glass by design. The palm is not
+#: allowed: with 70 mm fingers and the TCP 160 mm from the flange, a vessel centred between the
+#: pads keeps 12 mm from the padded palm (tested), so a palm contact means a wrong grasp.
+VESSEL_HELD: frozenset[tuple[str, str]] = frozenset((f, "held") for f in FINGERS)
 
 _SAMPLES_ALWAYS = 400  # random configurations to find self-pairs that touch everywhere
 
@@ -53,6 +55,16 @@ class Attached:
     radius: float
     height: float
     X_TB: np.ndarray
+
+    @classmethod
+    def vessel_in_grasp(cls, radius: float, height: float, grasp_height: float) -> Attached:
+        """The vessel as :class:`~executive.poses.GraspGeometry` grips it (``R_vessel``): the
+        pads at ``grasp_height`` (m) above its bottom, its axis along the TCP's +y (world up),
+        so its bottom centre is at (0, −grasp_height, 0) in the TCP frame."""
+        X_TB = np.eye(4)
+        X_TB[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])  # B's z = T's y
+        X_TB[:3, 3] = (0.0, -grasp_height, 0.0)
+        return cls(float(radius), float(height), X_TB)
 
 
 def _se3(xyz: Iterable[float], yaw: float) -> pin.SE3:
@@ -225,6 +237,18 @@ class CollisionChecker:
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self._tcp].copy()
 
+    def lever_arms(self) -> np.ndarray:
+        """r (m/rad), (6,): no robot point is farther than ``r_j`` from joint j's axis.
+
+        ``r_j`` is the chain's length beyond joint j (joint offsets, the TCP offset and 0.12 m
+        for the finger tips or a held vessel's far side). A point's speed is at most
+        ``Σ_j r_j |q̇_j|``, so along a straight joint-space edge Δq no point moves more than
+        ``r · |Δq|``.
+        """
+        offs = [float(np.linalg.norm(self.model.jointPlacements[j].translation)) for j in range(2, self.model.njoints)]
+        tool = float(np.linalg.norm(self.model.frames[self._tcp].placement.translation)) + 0.12
+        return np.array([sum(offs[j:]) + tool for j in range(self.model.njoints - 1)])
+
     def point_bound(self) -> float:
         """‖r‖ (m/rad): no robot point moves more than ‖r‖·‖Δq‖ for a joint-space step Δq.
 
@@ -232,7 +256,4 @@ class CollisionChecker:
         length beyond the joint (joint offsets, the TCP offset and 0.12 m for the finger tips
         or a held vessel's far side); by Cauchy–Schwarz Σ r_j |Δq_j| ≤ ‖r‖ ‖Δq‖.
         """
-        offs = [float(np.linalg.norm(self.model.jointPlacements[j].translation)) for j in range(2, self.model.njoints)]
-        tool = float(np.linalg.norm(self.model.frames[self._tcp].placement.translation)) + 0.12
-        r = [sum(offs[j:]) + tool for j in range(self.model.njoints - 1)]
-        return float(np.linalg.norm(r))
+        return float(np.linalg.norm(self.lever_arms()))

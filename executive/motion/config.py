@@ -45,9 +45,18 @@ class PlanningConfig(Frozen):
 
     time_limit: PosFloat = 5.0  #: s; wall-clock ceiling (the iteration budget usually ends first)
     max_iterations: Annotated[int, Field(ge=1)] = 3000  #: RRT* iterations; makes a seeded run reproducible
-    refine_iterations: Annotated[int, Field(ge=0)] = 200  #: iterations kept after the first exact solution
-    range: PosFloat = 0.3  #: rad; RRT* extension length in the joint space
-    goal_bias: Annotated[float, Field(ge=0, le=1)] = 0.1  #: probability of sampling the goal
+    refine_iterations: Annotated[int, Field(ge=0)] = 50  #: RRT* iterations kept after the first exact solution (≈ 3 ms each)
+    #: rad; RRT* extension length (Euclidean, joint space). Long: the task's detours need one or
+    #: two intermediate states ≈ 1–1.5 rad apart; short extensions (0.3 rad) took ≈ 50–1000
+    #: iterations to escape the 4 cm slab above the bench the transits start in.
+    range: PosFloat = 3.0
+    #: probability of extending towards the goal. High: one valid intermediate state usually sees
+    #: the goal directly (measured on the held-vessel transits: 0.1 → 6–400 iterations, 0.5 → 3–100).
+    goal_bias: Annotated[float, Field(ge=0, le=1)] = 0.5
+    #: rad; RRT* samples in the box spanned by start and goal grown by this on every joint (∩
+    #: ``joint_bounds``): the detours of this cell stay within ≈ 0.5 rad of that box, and ±π on six
+    #: joints is ≈ 10⁴ times its volume, so uniform samples there almost never help.
+    sample_margin: PosFloat = 0.8
     #: m; no robot point moves more between checked states. 6 mm = 2 × padding: a contact missed
     #: between two checks penetrates the padded shape by ≤ 3 mm, so the real shapes never touch;
     #: tunnelling through the 6 mm glass would need a jump of 6 + 11 (finger) + 6 mm.

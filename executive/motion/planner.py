@@ -1,31 +1,47 @@
 """RRT* in the arm's joint space (OMPL 2.0's ``og.RRTstar``) against the coal checker.
 
-The problem (space, bounds, validity, resolution) is kept apart from the planner (OMPL's
-demos); the :class:`~executive.motion.collision.CollisionChecker` is the only coupling to
-the scene.
+The problem (space, bounds, validity, motion validation) is kept apart from the planner
+(OMPL's demos); the :class:`~executive.motion.collision.CollisionChecker` is the only
+coupling to the scene.
 
-* Space: ``RealVectorStateSpace(6)``. Bounds: ``cfg.joint_bounds`` (±π by default, not the
-  URDF's ±2π: every pose of this task has a solution within ±π on each joint, a 2π turn of
-  a joint only winds the cables, and the space is 2⁵ times smaller). A start or goal outside
-  them, but within the joint limits, widens that joint's bounds to include it.
-* Motion validation: OMPL checks states along each edge every
-  ``max_point_step / ‖r‖`` radians (Euclidean), where ``r_j`` bounds the distance of any
-  robot point from joint j: by Cauchy–Schwarz no point of the robot moves more than
-  ``max_point_step`` (3 mm, half the sash glass) between two checked states.
-* Budget: RRT* runs until its first exact solution or ``max_iterations``, then refines for
-  ``refine_iterations`` more; ``time_limit`` is only a safety ceiling. Iterations, not the
-  clock, end a normal run, so a seeded run is reproducible on any machine.
-* The straight edge start → goal is tried first: when valid it is the optimum RRT* converges to.
-* Seeding: OMPL's RNG seed generator takes a seed once per process, before any sampling; a
-  process's sequence of queries is reproducible from the first planner's seed.
+* Space: ``RealVectorStateSpace(6)``. Sampling box: the box spanned by start and goal,
+  grown by ``cfg.sample_margin`` on every joint and cut to ``cfg.joint_bounds`` (±π by
+  default, not the URDF's ±2π: every pose of this task has a solution within ±π, a 2π turn
+  only winds the cables). The task's detours stay close to that box; ±π on six joints is
+  ≈ 10⁴ times its volume, and uniform samples there almost never help (measured: 0.3 rad
+  steps in ±π needed 40–1000+ iterations on the held-vessel transits, the box 3–100).
+* Motion validation (:class:`_EdgeValidator`, Python): an edge a → b is checked at
+  ``n = ⌈Σ_j r_j |Δq_j| / max_point_step⌉`` evenly spaced states, in bisection order (a
+  collision in the middle is found first). ``r_j`` bounds every robot point's distance from
+  joint j's axis (:meth:`CollisionChecker.lever_arms`); a point's speed is at most
+  ``Σ r_j |q̇_j|``, so along the straight joint-space edge no point moves more than
+  ``max_point_step`` between two checked states. This per-joint bound needs ≈ 15 % fewer
+  checks than OMPL's uniform resolution with the Cauchy–Schwarz bound ``‖r‖·‖Δq‖``.
+* The straight edge start → goal is tried first: when valid it is the optimum RRT*
+  converges to (``metrics["straight_edge"]``).
+* Budget: RRT* runs until its first exact solution or ``max_iterations``, then refines
+  for ``refine_iterations`` more; ``time_limit`` is only a safety ceiling. Iterations, not
+  the clock, end a normal run, so a seeded run is reproducible on any machine. OMPL's
+  RRT* only publishes its solution to the problem definition when ``solve`` returns, so
+  the first solution is detected by its ``bestCost()`` becoming finite.
+* Seeding, per plan: OMPL draws every RNG's seed (the sampler's, RRT*'s goal-bias coin,
+  the simplifier's) from one process-wide seed generator. OMPL 2.0's ``RNG.setSeed``
+  logs "already started" after the first RNG exists but does re-seed that generator
+  (verified in ``tests/test_planner.py``), so ``plan`` re-seeds it with ``seed`` before
+  building any OMPL object: a plan's samples depend only on its seed and inputs, not on
+  what ran before in the process. (A Python ``StateSampler`` cannot be plugged in: the
+  bindings expose no ``setStateSamplerAllocator``, and ``allocDefaultStateSampler`` is not
+  overridable from Python.) Not thread-safe: plan from one thread.
 * Only ``EXACT_SOLUTION`` counts: the status is truthy for approximate ones too.
-* The solution is shortcut (``simplifyMax``) and re-validated (``PathGeometric.check``).
+* The solution is shortcut (``simplifyMax``, through the same validator) and re-validated
+  (``PathGeometric.check``).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from functools import lru_cache
 
 import numpy as np
 from ompl import base as ob
@@ -39,20 +55,68 @@ from executive.outcome import Outcome, Reason
 __all__ = ["Planner", "path_length"]
 
 ou.setLogLevel(ou.LOG_WARN)
-_OMPL_SEED: list[int] = []  # OMPL's seed generator can be seeded once per process, before any RNG exists
 
 
 def _seed_ompl(seed: int) -> None:
-    """Seed OMPL's RNG (process-wide). OMPL ignores a later seed once sampling started: a
-    process's sequence of queries is then reproducible from the first seed."""
-    if not _OMPL_SEED:
-        ou.RNG.setSeed(seed + 1)  # OMPL rejects 0
-        _OMPL_SEED.append(seed)
+    """Re-seed OMPL's seed generator (process-wide); every OMPL RNG created afterwards draws
+    its seed from it. OMPL rejects 0, hence ``+ 1``; its "already started" error is
+    silenced: the re-seed is intended."""
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(int(seed) % (2**31 - 2) + 1)
+    finally:
+        ou.setLogLevel(level)
 
 
 def path_length(path: np.ndarray) -> float:
     """Joint-space length (rad) of a (K, 6) path."""
     return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if len(path) > 1 else 0.0
+
+
+@lru_cache(maxsize=4096)
+def _bisection_order(n: int) -> np.ndarray:
+    """Fractions k/n, k = 1..n, in the order an edge's states are checked: the end, then
+    midpoints breadth-first (the start is valid already), shape (n,)."""
+    out, queue, head = [n], [(0, n)], 0
+    while head < len(queue):
+        a, b = queue[head]
+        head += 1
+        if b - a < 2:
+            continue
+        m = (a + b) // 2
+        out.append(m)
+        queue += [(a, m), (m, b)]
+    o = np.array(out, dtype=float) / n
+    o.setflags(write=False)
+    return o
+
+
+class _EdgeValidator(ob.MotionValidator):
+    """OMPL motion validator: the straight joint-space edge, checked so that no robot point
+    moves more than ``step`` metres between two checked states (see the module notes)."""
+
+    def __init__(self, si: ob.SpaceInformation, checker: CollisionChecker, step: float) -> None:
+        super().__init__(si)
+        self._valid, self._r, self._step = checker.is_valid, checker.lever_arms(), float(step)
+        self.checks = 0  #: states checked (for the benchmark)
+
+    def edge_valid(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """True when every state of a → b (rad, (6,)) is valid; ``a`` itself is not checked."""
+        d = b - a
+        n = max(1, math.ceil(float(self._r @ np.abs(d)) / self._step))
+        valid = self._valid
+        for t in _bisection_order(n):
+            self.checks += 1
+            if not valid(a + t * d):
+                return False
+        return True
+
+    def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 - OMPL's name
+        # the (s1, s2, lastValid) overload is only used by planners we do not run
+        a = np.fromiter((s1[i] for i in range(6)), float, 6)
+        b = np.fromiter((s2[i] for i in range(6)), float, 6)
+        return self.edge_valid(a, b)
 
 
 class Planner:
@@ -61,15 +125,14 @@ class Planner:
     Args:
         checker: the collision model of the scene state the motion happens in.
         cfg: budget, bounds and resolution.
-        seed: OMPL's RNG seed (keyword-only; reset before each query, so a query's result
-            does not depend on the queries before it).
+        seed: seeds OMPL's RNGs (keyword-only). Re-applied at the start of every ``plan``,
+            so a query's result does not depend on the queries before it in the process.
     """
 
     def __init__(self, checker: CollisionChecker, cfg: PlanningConfig = PlanningConfig(), *, seed: int = 0) -> None:
         self.checker, self.cfg, self.seed = checker, cfg, int(seed)
         m = checker.model
         self.limits_lo, self.limits_hi = m.lowerPositionLimit.copy(), m.upperPositionLimit.copy()
-        self.resolution = cfg.max_point_step / checker.point_bound()  #: rad between checked states
 
     def _violations(self, q: np.ndarray) -> str | None:
         for i, v in enumerate(q):
@@ -78,6 +141,15 @@ class Planner:
         hit = self.checker.first_collision(q)
         return f"in collision: {hit}" if hit else None
 
+    def sampling_box(self, qs: np.ndarray, qg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) (rad, (6,)) of the box RRT* samples in: start and goal's box grown by
+        ``sample_margin``, within ``joint_bounds`` (widened to hold start and goal)."""
+        b = np.asarray(self.cfg.joint_bounds)
+        m = self.cfg.sample_margin
+        lo = np.maximum(np.minimum(qs, qg) - m, np.minimum(-b, np.minimum(qs, qg)))
+        hi = np.minimum(np.maximum(qs, qg) + m, np.maximum(b, np.maximum(qs, qg)))
+        return lo, hi
+
     def plan(self, q_start: np.ndarray, q_goal: np.ndarray) -> tuple[Outcome, np.ndarray | None]:
         """A collision-free path from ``q_start`` to ``q_goal`` (rad, (6,)).
 
@@ -85,8 +157,11 @@ class Planner:
             ``(Outcome, path (K, 6))`` with the exact start and goal as its ends, or
             ``(Outcome, None)``: ``invalid_start`` / ``invalid_goal`` (detail: what collides
             or which limit), ``no_plan`` (no exact solution within the budget). Metrics:
-            ``plan_time_s``, ``first_solution_s``, ``iterations``, ``path_length_rad``,
-            ``waypoints``.
+            ``plan_time_s``, ``first_solution_s`` (RRT*'s first exact solution, or the
+            straight edge's check), ``rrt_first_solution_s`` (from RRT*'s start, when it ran),
+            ``straight_edge`` (1 when the direct edge was valid),
+            ``iterations``, ``first_iterations``, ``checks`` (states checked),
+            ``path_length_rad``, ``waypoints``.
         """
         cfg = self.cfg
         qs, qg = np.asarray(q_start, dtype=float), np.asarray(q_goal, dtype=float)
@@ -100,11 +175,10 @@ class Planner:
         _seed_ompl(self.seed)
         space = ob.RealVectorStateSpace(6)
         bounds = ob.RealVectorBounds(6)
-        for i, b in enumerate(cfg.joint_bounds):
-            lo = min(-b, qs[i], qg[i])
-            hi = max(b, qs[i], qg[i])
-            bounds.setLow(i, lo)
-            bounds.setHigh(i, hi)
+        lo, hi = self.sampling_box(qs, qg)
+        for i in range(6):
+            bounds.setLow(i, float(lo[i]))
+            bounds.setHigh(i, float(hi[i]))
         space.setBounds(bounds)
         si = ob.SpaceInformation(space)
         is_valid = self.checker.is_valid
@@ -116,19 +190,21 @@ class Planner:
             return is_valid(buf)
 
         si.setStateValidityChecker(valid)
-        si.setStateValidityCheckingResolution(self.resolution / space.getMaximumExtent())
+        mv = _EdgeValidator(si, self.checker, cfg.max_point_step)
+        si.setMotionValidator(mv)
         si.setup()
+        if mv.edge_valid(qs, qg):  # the straight edge is valid: it is also the shortest path
+            out = np.array([qs, qg])
+            dt = time.perf_counter() - t0
+            return Outcome.ok(f"direct edge, {path_length(out):.2f} rad", plan_time_s=dt, first_solution_s=dt,
+                              straight_edge=1, iterations=0, first_iterations=0, checks=mv.checks,
+                              path_length_rad=path_length(out), waypoints=2), out
         start, goal = space.allocState(), space.allocState()
         for i in range(6):
             start[i], goal[i] = float(qs[i]), float(qg[i])
         pdef = ob.ProblemDefinition(si)
         pdef.setStartAndGoalStates(start, goal, 1e-6)
         pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-        if si.checkMotion(start, goal):  # the straight edge is valid: it is also the shortest path
-            out = np.array([qs, qg])
-            dt = time.perf_counter() - t0
-            return Outcome.ok(f"direct edge, {path_length(out):.2f} rad", plan_time_s=dt, first_solution_s=dt,
-                              iterations=0, path_length_rad=path_length(out), waypoints=2), out
         rrt = og.RRTstar(si)
         rrt.setRange(cfg.range)
         rrt.setGoalBias(cfg.goal_bias)
@@ -138,23 +214,31 @@ class Planner:
         n_max = cfg.max_iterations
 
         def stop_first() -> bool:
-            return pdef.hasExactSolution() or rrt.numIterations() >= n_max or time.perf_counter() > deadline
+            # RRT* adds its solution to pdef only on return: a finite best cost is the first one
+            return (math.isfinite(rrt.bestCost().value()) or rrt.numIterations() >= n_max
+                    or time.perf_counter() > deadline)
 
+        t_rrt = time.perf_counter()
         status = rrt.solve(ob.PlannerTerminationCondition(stop_first))
         t_first = time.perf_counter() - t0
+        t_rrt_first = time.perf_counter() - t_rrt
         iters_first = rrt.numIterations()
         exact = status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
         if not exact:
             kind = status.getStatus().name.lower()
             return Outcome.fail(Reason.NO_PLAN, f"no exact solution in {iters_first} iterations / {t_first:.2f} s "
-                                f"(planner: {kind})", plan_time_s=t_first, iterations=iters_first), None
+                                f"(planner: {kind})", plan_time_s=t_first, iterations=iters_first,
+                                checks=mv.checks), None
         if cfg.refine_iterations > 0:
             n_ref = iters_first + cfg.refine_iterations
 
             def stop_refine() -> bool:
                 return rrt.numIterations() >= n_ref or time.perf_counter() > deadline
 
-            rrt.solve(ob.PlannerTerminationCondition(stop_refine))
+            status = rrt.solve(ob.PlannerTerminationCondition(stop_refine))
+            if status.getStatus() != ob.PlannerStatus.EXACT_SOLUTION:  # pragma: no cover - RRT* keeps its best
+                return Outcome.fail(Reason.NO_PLAN, "refinement lost the exact solution",
+                                    plan_time_s=time.perf_counter() - t0), None
         path = pdef.getSolutionPath()
         if cfg.simplify:
             og.PathSimplifier(si).simplifyMax(path)
@@ -166,6 +250,7 @@ class Planner:
         out[0], out[-1] = qs, qg
         dt = time.perf_counter() - t0
         L = path_length(out)
-        return Outcome.ok(f"{len(out)} waypoints, {L:.2f} rad in {dt * 1000:.0f} ms",
-                          plan_time_s=dt, first_solution_s=t_first, iterations=rrt.numIterations(),
-                          path_length_rad=L, waypoints=len(out)), out
+        return Outcome.ok(f"{len(out)} waypoints, {L:.2f} rad in {dt * 1000:.0f} ms "
+                          f"(first solution after {iters_first} iterations, {t_first * 1000:.0f} ms)",
+                          plan_time_s=dt, first_solution_s=t_first, rrt_first_solution_s=t_rrt_first, straight_edge=0, iterations=rrt.numIterations(),
+                          first_iterations=iters_first, checks=mv.checks, path_length_rad=L, waypoints=len(out)), out
