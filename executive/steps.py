@@ -319,6 +319,11 @@ class Step(Sequence[Episode]):
         super().__init__(name, children, policy=policy)
         self.timeout = timeout
 
+    def on_retry(self, ep: Episode, failure: Outcome, retry: int) -> None:
+        """Before a retry: open the fingers unless they hold the vessel (the step replans from here)."""
+        if not ep.vessel_in_hand:
+            ep.world.set_gripper(OPEN)
+
     def on_enter(self, ep: Episode) -> None:
         ep.step_name = self.name
         ep.step_deadline = ep.world.time + self.timeout

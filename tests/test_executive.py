@@ -84,3 +84,28 @@ def test_run_task_writes_a_valid_report_even_when_a_step_fails(tmp_path):
     step = rep["steps"][0]
     for key in ("name", "success", "reason", "detail", "t_start", "t_end", "plan_time_s", "metrics"):
         assert key in step
+
+
+def test_ctrl_c_mid_run_still_leaves_a_valid_report(tmp_path):
+    """SIGINT is a user's Ctrl-C: the running sub-state is marked interrupted, the rest skipped, exit 1."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from conftest import ROOT
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, str(ROOT / "run_task.py"), "--report", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    started = ""
+    while time.time() < deadline and "approach_handle" not in started:  # wait until the arm moves
+        started += proc.stderr.readline()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    rep = json.loads((out / "report.json").read_text())
+    assert proc.returncode == 1 and "Traceback" not in err
+    assert rep["interrupted"] is True and rep["success"] is False
+    assert rep["steps"][0]["reason"] == "interrupted"
+    assert all(s["reason"] == "skipped" for s in rep["steps"][1:])
