@@ -19,7 +19,7 @@ import pinocchio as pin
 
 from executive.scene import ROBOT_URDF
 
-__all__ = ["Payload", "ArmModel", "full_model"]
+__all__ = ["Payload", "ArmModel", "full_model", "finger_lock", "place_root"]
 
 FINGER_OPEN = 0.025
 
@@ -27,6 +27,30 @@ FINGER_OPEN = 0.025
 def full_model() -> pin.Model:
     """The 8-DoF model (6 arm joints, 2 fingers) of the robot URDF, fixed base."""
     return pin.buildModelFromUrdf(str(ROBOT_URDF))
+
+
+def finger_lock(full: pin.Model, finger_opening: float) -> tuple[list[int], np.ndarray]:
+    """The finger joints to lock and the configuration that locks them at ``finger_opening`` (m)."""
+    q_lock = pin.neutral(full)
+    lock = []
+    for name in ("hande_left_finger_joint", "hande_right_finger_joint"):
+        jid = full.getJointId(name)
+        q_lock[full.joints[jid].idx_q] = finger_opening
+        lock.append(jid)
+    return lock, q_lock
+
+
+def place_root(model: pin.Model, xyz: tuple[float, float, float], yaw: float) -> pin.SE3:
+    """Move a fixed-base model's root to the pose (xyz, yaw about z) in the world, in place."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    X = pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array(xyz, dtype=float))
+    for jid in range(1, model.njoints):
+        if model.parents[jid] == 0:
+            model.jointPlacements[jid] = X * model.jointPlacements[jid]
+    for fid in range(model.nframes):
+        if model.frames[fid].parentJoint == 0:
+            model.frames[fid].placement = X * model.frames[fid].placement
+    return X
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,25 +80,11 @@ class ArmModel:
     def __init__(self, *, finger_opening: float = FINGER_OPEN, payload: Payload | None = None,
                  base_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0), base_yaw: float = 0.0) -> None:
         full = full_model()
-        q_lock = pin.neutral(full)
-        lock = []
-        for name in ("hande_left_finger_joint", "hande_right_finger_joint"):
-            jid = full.getJointId(name)
-            q_lock[full.joints[jid].idx_q] = finger_opening
-            lock.append(jid)
-        model = pin.buildReducedModel(full, lock, q_lock)
+        model = pin.buildReducedModel(full, *finger_lock(full, finger_opening))
         self.tcp_frame = model.getFrameId("hande_tcp")
         self.tool0_frame = model.getFrameId("tool0")
         self.base_frame = model.getFrameId("base_link")
-        c, s = np.cos(base_yaw), np.sin(base_yaw)
-        X = pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array(base_xyz, dtype=float))
-        # the robot's root is fixed to the universe: move its placement to the base pose
-        for jid in range(1, model.njoints):
-            if model.parents[jid] == 0:
-                model.jointPlacements[jid] = X * model.jointPlacements[jid]
-        for fid in range(model.nframes):
-            if model.frames[fid].parentJoint == 0:
-                model.frames[fid].placement = X * model.frames[fid].placement
+        place_root(model, base_xyz, base_yaw)  # the root is fixed to the universe at the base pose
         self.model: pin.Model = model
         self.data: pin.Data = model.createData()
         self._last_joint = model.frames[self.tcp_frame].parentJoint

@@ -36,28 +36,27 @@ def _doc() -> dict:
     return yaml.safe_load(DEFAULT_TASK.read_text())
 
 
-def _set(path: str, value):
+_DROP = object()
+
+
+def _set(path: str, value=_DROP):
+    """A mutation of the default task: set the key at ``path`` (dotted), or delete it."""
     def mutate(doc: dict) -> dict:
         d = copy.deepcopy(doc)
-        keys = path.split(".")
+        *parents, last = path.split(".")
         node = d
-        for k in keys[:-1]:
+        for k in parents:
             node = node[k]
-        node[keys[-1]] = value
+        if value is _DROP:
+            del node[last]
+        else:
+            node[last] = value
         return d
     return mutate
 
 
 def _drop(path: str):
-    def mutate(doc: dict) -> dict:
-        d = copy.deepcopy(doc)
-        keys = path.split(".")
-        node = d
-        for k in keys[:-1]:
-            node = node[k]
-        del node[keys[-1]]
-        return d
-    return mutate
+    return _set(path)
 
 
 # (case, how the file is made, text the one-line message must contain)

@@ -26,7 +26,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from executive.model import FINGER_OPEN, full_model
+from executive.model import FINGER_OPEN, finger_lock, full_model, place_root
 from executive.scene import ROBOT_URDF, SceneLayout, rotz
 
 __all__ = ["Attached", "CollisionChecker", "FINGERS", "HANDLE_GRIP", "VESSEL_HELD"]
@@ -107,21 +107,9 @@ class CollisionChecker:
         self.padding = float(padding)
         full = full_model()
         geom_full = pin.buildGeomFromUrdf(full, str(ROBOT_URDF), pin.GeometryType.COLLISION)
-        q_lock = pin.neutral(full)
-        lock = []
-        for name in ("hande_left_finger_joint", "hande_right_finger_joint"):
-            jid = full.getJointId(name)
-            q_lock[full.joints[jid].idx_q] = finger_opening
-            lock.append(jid)
-        model, gm = pin.buildReducedModel(full, geom_full, lock, q_lock)
+        model, gm = pin.buildReducedModel(full, geom_full, *finger_lock(full, finger_opening))
         rb = layout.bodies["robot"]
-        X = _se3(rb.xyz, rb.yaw)
-        for jid in range(1, model.njoints):  # the same base placement as executive.model.ArmModel
-            if model.parents[jid] == 0:
-                model.jointPlacements[jid] = X * model.jointPlacements[jid]
-        for fid in range(model.nframes):
-            if model.frames[fid].parentJoint == 0:
-                model.frames[fid].placement = X * model.frames[fid].placement
+        X = place_root(model, rb.xyz, rb.yaw)  # the same base placement as executive.model.ArmModel
         geom = pin.GeometryModel()
         robot_ids: list[int] = []
         for go in gm.geometryObjects:
