@@ -230,12 +230,13 @@ class Episode:
         return self.hold(c.settle, check=check)
 
     def hold(self, seconds: float, *, check: CycleCheck | None = None,
-             until: Callable[["Episode"], bool] | None = None) -> Outcome:
+             until: Callable[["Episode"], bool] | None = None, monitored: bool = True) -> Outcome:
         """Stay at the last reference for ``seconds`` (or until ``until`` holds)."""
         n = max(1, int(round(seconds / self.dt)))
         q = np.tile(self.q_hold, (n, 1))
         z = np.zeros((n, 6))
-        return self.execute(Trajectory(np.arange(n) * self.dt, q, z, z.copy(), z.copy()), check=check, until=until)
+        return self.execute(Trajectory(np.arange(n) * self.dt, q, z, z.copy(), z.copy()), check=check, until=until,
+                            monitored=monitored)
 
     def gripper(self, opening: float, *, check: CycleCheck | None = None, timeout: float = 1.5) -> Outcome:
         """Command the fingers (m per finger; 0 closes with the grip force) and wait until they stop."""
@@ -253,8 +254,12 @@ class Episode:
         return self.hold(0.15, check=check)  # let the squeeze (or the release) settle
 
     def execute(self, traj: Trajectory, *, check: CycleCheck | None = None,
-                until: Callable[["Episode"], bool] | None = None) -> Outcome:
-        """Track a sampled joint trajectory; every cycle runs the monitors and ``check``."""
+                until: Callable[["Episode"], bool] | None = None, monitored: bool = True) -> Outcome:
+        """Track a sampled joint trajectory; every cycle runs the monitors and ``check``.
+
+        ``monitored=False`` still samples and logs the vessel but lets no limit end the
+        motion: the hold after an abort, which must go on whatever tripped.
+        """
         world, plant, ctrl, mon, log = self.world, self.plant, self.controller, self.monitor, self.log
         q_r, qd_r, qdd_r = traj.q, traj.qd, traj.qdd
         dt = self.dt
@@ -275,7 +280,7 @@ class Episode:
             log.vessel_acc.append(s.acceleration)
             log.glass_force.append(s.glass_force)
             log.grip_force.append(s.grip_force)
-            trip = mon.check(s, q, q_r[k], bool(ctrl.saturated.any()), self.vessel_in_hand)
+            trip = mon.check(s, q, q_r[k], bool(ctrl.saturated.any()), self.vessel_in_hand) if monitored else None
             if trip is None and check is not None:
                 trip = check(self, s)
             if trip is None and world.time > self.step_deadline:

@@ -132,8 +132,7 @@ def run_task(task: TaskSpec, *, controller: str | None = None, gui: bool = False
 def _hold_after_abort(ep: Episode) -> bool:
     """Abort policy: stay put under control; report whether the vessel is still in the fingers."""
     ep.step_deadline = float("inf")
-    saved = ep.task.safety
-    ep.hold(saved.hold_after_abort)  # a trip here changes nothing: the arm holds where it is
+    ep.hold(ep.task.safety.hold_after_abort, monitored=False)  # whatever tripped, the arm holds where it is
     if not ep.vessel_in_hand:
         return False
     left = ep.world.contact_force("robot", "vessel", link_a="hande_left_finger")

@@ -109,3 +109,23 @@ def test_ctrl_c_mid_run_still_leaves_a_valid_report(tmp_path):
     assert rep["interrupted"] is True and rep["success"] is False
     assert rep["steps"][0]["reason"] == "interrupted"
     assert all(s["reason"] == "skipped" for s in rep["steps"][1:])
+
+
+def test_the_same_seed_gives_the_same_run():
+    """One seed drives every random draw (planner, IK restarts, encoder noise): two runs are identical."""
+    import numpy as np
+
+    task = _task(steps=["open_window"])
+    a, b = run(task, metrics=False), run(task, metrics=False)
+    assert a.log["q"].shape == b.log["q"].shape
+    assert np.array_equal(a.log["q"], b.log["q"]) and np.array_equal(a.log["tau"], b.log["tau"])
+
+
+def test_after_an_abort_the_arm_holds_under_control_and_keeps_the_vessel():
+    """Abort policy: stop, hold position for hold_after_abort, never open the fingers on the vessel."""
+    task = _task(safety={"spill_tilt_deg": 0.5}, steps=["open_window", "grasp_vessel"])
+    result = run(task, metrics=False)
+    assert result.steps[1].reason is Reason.SPILL_RISK
+    t_trip = result.steps[1].t_end
+    assert result.sim_time_s >= t_trip + task.safety.hold_after_abort - 0.01  # the hold ran its full second
+    assert result.vessel_held_after_abort is True
