@@ -78,13 +78,11 @@ class SafetyMonitor:
     def sample(self) -> Sample:
         """Read the vessel's state now and update the peaks."""
         w = self.world
-        _, R = w.body_pose("vessel")
-        v, _ = w.body_velocity("vessel")
+        axis, v = w.axis_and_velocity("vessel")
         if self._v_prev is not None:
             a_raw = (v - self._v_prev) / w.dt
             self._a += self._alpha * (a_raw - self._a)
         self._v_prev = v
-        axis = R[:, 2]
         tilt = math.acos(max(-1.0, min(1.0, float(axis[2]))))
         g_app = self._a - self.g  # the liquid's "up": opposite the apparent gravity g − a
         n = float(np.linalg.norm(g_app))

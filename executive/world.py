@@ -366,6 +366,13 @@ class World:
         R = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
         return np.array(pos) - R @ self._com_offset[uid], R
 
+    def axis_and_velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """A free body's z axis in the world (3,) and its CoM velocity (m/s, (3,)): the monitors' per-cycle read."""
+        uid, cid = self._ids[name], self._c
+        x, y, z, w = pb.getBasePositionAndOrientation(uid, physicsClientId=cid)[1]
+        axis = np.array((2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)))
+        return axis, np.array(pb.getBaseVelocity(uid, physicsClientId=cid)[0])
+
     def body_velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """Base linear velocity (m/s, at the centre of mass) and angular velocity (rad/s), world frame."""
         v, w = self._p.getBaseVelocity(self._ids[name])

@@ -105,3 +105,14 @@ def test_plant_link_mass_scaling_breaks_the_models_gravity_hold(layout):
             world.step(model.gravity(q))
         q, _ = world.arm_state()
     assert np.abs(q - q0).max() > 1e-3
+
+
+def test_the_monitors_cheap_axis_read_equals_the_rotation_matrix(layout):
+    """The quaternion shortcut for the vessel's axis is the third column of its rotation matrix."""
+    with World(layout, sim_spec()) as world:
+        world.reset_object("vessel", layout.vessel_home_W + [0, 0, 0.05], np.array(
+            [[0.936, -0.275, 0.218], [0.289, 0.957, -0.036], [-0.199, 0.097, 0.975]]))
+        axis, v = world.axis_and_velocity("vessel")
+        _, R = world.body_pose("vessel")
+    np.testing.assert_allclose(axis, R[:, 2], atol=1e-9)
+    np.testing.assert_allclose(v, 0.0, atol=1e-12)
