@@ -6,7 +6,7 @@ reached are listed with reason ``skipped``. Schema (all times in seconds)::
     {task, task_sha256, controller, gains, seed, success, interrupted, sim_time_s, wall_time_s,
      real_time_factor, plan_time_s, vessel_held_after_abort,
      steps: [{name, success, reason, detail, t_start, t_end, duration_s, plan_time_s, attempts,
-              origin, metrics, substates: [{name, reason, detail, t_start, t_end, attempt}]}],
+              origin, metrics, substates: [{name, reason, detail, t_start, t_end, attempt, metrics}]}],
      metrics: {...whole run...}}
 """
 
@@ -47,7 +47,7 @@ def report_dict(result: RunResult, *, task_path: str, task_sha256: str) -> dict[
             "t_start": s.t_start, "t_end": s.t_end, "duration_s": s.t_end - s.t_start,
             "plan_time_s": s.plan_time_s, "attempts": s.attempts, "origin": s.origin, "metrics": s.metrics,
             "substates": [{"name": u.name, "reason": u.reason.value, "detail": u.detail, "t_start": u.t_start,
-                           "t_end": u.t_end, "attempt": u.attempt} for u in s.substates],
+                           "t_end": u.t_end, "attempt": u.attempt, "metrics": u.metrics} for u in s.substates],
         })
     return _clean({
         "task": task_path, "task_sha256": task_sha256, "controller": result.controller, "gains": result.gains,

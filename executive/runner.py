@@ -37,6 +37,7 @@ class SubResult:
     t_start: float
     t_end: float
     attempt: int
+    metrics: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,7 +150,7 @@ def _steps(task: TaskSpec, trace: Trace) -> tuple[StepResult, ...]:
             by_step.setdefault(parts[1], []).append(r)
         elif len(parts) == 3:
             subs.setdefault(parts[1], []).append(SubResult(parts[2], r.outcome.reason, r.outcome.detail,
-                                                            r.t_start, r.t_end, r.attempt))
+                                                            r.t_start, r.t_end, r.attempt, dict(r.outcome.metrics)))
     out = []
     for s in task.steps:
         recs = by_step.get(s.name)
@@ -162,8 +163,13 @@ def _steps(task: TaskSpec, trace: Trace) -> tuple[StepResult, ...]:
         detail = last.outcome.detail
         if last.outcome.reason not in (Reason.OK, Reason.SKIPPED) and last.origin != last.path:
             detail = f"{last.origin.split('/')[-1]}: {detail}"
+        measured: dict[str, Any] = {}  # what the sub-states measured (grip forces, sash opening …), last attempt
+        for u in subs.get(s.name, ()):
+            if u.attempt == max(v.attempt for v in subs[s.name] if v.name == u.name):
+                measured.update({f"{u.name}.{k}": v for k, v in u.metrics.items()})
+        measured.update(last.outcome.metrics)
         out.append(StepResult(s.name, last.outcome.reason, detail, first_entered.t_start, last.t_end, 0.0, attempts,
-                              last.origin, dict(last.outcome.metrics), tuple(subs.get(s.name, ()))))
+                              last.origin, measured, tuple(subs.get(s.name, ()))))
     return tuple(out)
 
 
