@@ -98,7 +98,6 @@ class Episode:
         self.step_deadline = math.inf  #: simulated time the current step must end by (s)
         self.step_name = ""
         self._checkers: dict[tuple, CollisionChecker] = {}
-        self._planner_calls = 0
         self._carry_failure = Outcome.fail(Reason.NO_PLAN, "no upright carry path")
         self.controller.reset()
 
@@ -155,7 +154,6 @@ class Episode:
             if not out.success:
                 self.plan_time += time.perf_counter() - t0
                 return out
-        self._planner_calls += 1
         planner = Planner(checker, self.task.planning, seed=int(self.rng.integers(2**31)))
         out, path = planner.plan(q0, q_goal)
         if not out.success:

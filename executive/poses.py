@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from executive.motion.ik import pose
 from executive.scene import SASH_GAP, SceneLayout
 
 __all__ = ["GraspGeometry", "pose"]
@@ -28,14 +29,6 @@ ABOVE_HOLDER = 0.05  #: vessel bottom above the socket floor before lowering (m)
 HOLDER_RETREAT = 0.09  #: pull-back along −approach after release: the 20 mm fingertips clear the 70 mm vessel (m)
 CLEAR_OF_SASH = 0.05  #: fingertips this far in front of the sash plane at the pre-vessel pose (m)
 FINGERTIP = 0.020  #: fingertips beyond the TCP along the approach (m)
-
-
-def pose(p: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Homogeneous transform (4, 4) from a position (3,) and a rotation (3, 3)."""
-    X = np.eye(4)
-    X[:3, :3] = R
-    X[:3, 3] = p
-    return X
 
 
 @dataclass(frozen=True, slots=True)

@@ -124,7 +124,7 @@ def release(ep: Episode) -> Outcome:
 
 
 # ---------------------------------------------------------------------------- sash
-def _sash_follows(target: float) -> Callable[[Episode, Sample], Outcome | None]:
+def _sash_follows() -> Callable[[Episode, Sample], Outcome | None]:
     """While the hand moves the sash: the handle force stays within the limit and the sash follows."""
     def check(ep: Episode, s: Sample) -> Outcome | None:
         f = 0.0
@@ -142,7 +142,6 @@ def _sash_follows(target: float) -> Callable[[Episode, Sample], Outcome | None]:
                                 f"(> {SASH_FOLLOW * 1e3:.0f} mm) at t = {s.t:.2f} s")
         ep.peak_handle_force = max(getattr(ep, "peak_handle_force", 0.0), abs(f))
         return None
-    del target
     return check
 
 
@@ -167,7 +166,7 @@ def _open_window(task: TaskSpec) -> list[Leaf]:
         Do("plan_to_handle", lambda ep: ep.transit(ep.geometry.pre_handle(ep.world.sash_state()[0]))),
         Do("approach_handle", lambda ep: ep.line(ep.geometry.handle(ep.world.sash_state()[0]), allowed=tuple(HANDLE_GRIP))),
         Do("grip_handle", close_on("station", "sash", 5.0)),
-        Do("lift_sash", lambda ep: ep.line(ep.geometry.handle(o), allowed=tuple(HANDLE_GRIP), check=_sash_follows(o),
+        Do("lift_sash", lambda ep: ep.line(ep.geometry.handle(o), allowed=tuple(HANDLE_GRIP), check=_sash_follows(),
                                            collision_check=False)),
         Do("release_handle", release),
         Do("retreat_from_handle", lambda ep: ep.line(ep.geometry.pre_handle(o), allowed=tuple(HANDLE_GRIP))),
@@ -180,7 +179,7 @@ def _close_window(task: TaskSpec) -> list[Leaf]:
         Do("plan_to_handle", lambda ep: ep.transit(ep.geometry.pre_handle(ep.world.sash_state()[0]))),
         Do("approach_handle", lambda ep: ep.line(ep.geometry.handle(ep.world.sash_state()[0]), allowed=tuple(HANDLE_GRIP))),
         Do("grip_handle", close_on("station", "sash", 5.0)),
-        Do("lower_sash", lambda ep: ep.line(ep.geometry.handle(0.0), allowed=tuple(HANDLE_GRIP), check=_sash_follows(0.0),
+        Do("lower_sash", lambda ep: ep.line(ep.geometry.handle(0.0), allowed=tuple(HANDLE_GRIP), check=_sash_follows(),
                                             collision_check=False)),
         Do("release_handle", release),
         Do("retreat_from_handle", lambda ep: ep.line(ep.geometry.pre_handle(0.0), allowed=tuple(HANDLE_GRIP))),
