@@ -28,7 +28,31 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
+
+
+def _import_pybullet():
+    """Import PyBullet without its C-level "pybullet build time" banner on stderr.
+
+    A one-line error must stay one line: point file descriptor 2 at /dev/null for the
+    import, flush C's buffers, then put it back.
+    """
+    import ctypes
+    import sys
+
+    sys.stderr.flush()
+    saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 2)
+    try:
+        import pybullet
+    finally:
+        ctypes.CDLL(None).fflush(None)
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+    return pybullet
+
+
+pb = _import_pybullet()
 
 from executive.errors import SimulatorError
 from executive.image import write_png

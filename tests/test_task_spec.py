@@ -127,6 +127,7 @@ def test_cli_reports_a_missing_task_file_with_exit_2():
     """An unreadable file is invalid input, named in the message."""
     r = subprocess.run([sys.executable, str(ROOT / "run_task.py"), "--task", "nope/missing.yaml"], capture_output=True, text=True)
     assert r.returncode == 2 and "nope/missing.yaml" in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr  # no library banner around the message
 
 
 def test_help_documents_every_flag():
