@@ -28,6 +28,7 @@ __all__ = ["build_task", "STEP_BUILDERS"]
 
 VESSEL_NEAR = frozenset((f, "vessel") for f in FINGERS)  # the fingers straddle the free vessel by design
 OPEN = 0.025  #: fingers fully open (m each)
+RETRY_BACK_OFF = 0.08  #: how far the TCP backs out along its approach axis before a retry (m)
 SASH_TOL = 0.005  #: sash position tolerance for "open" / "closed" (m)
 SASH_FOLLOW = 0.015  #: the sash may lag the hand by this much while moved (m)
 SEAT_TOL = 0.003  #: vessel bottom within this of the socket floor counts as seated (m)
@@ -319,9 +320,18 @@ class Step(Sequence[Episode]):
         self.timeout = timeout
 
     def on_retry(self, ep: Episode, failure: Outcome, retry: int) -> None:
-        """Before a retry: open the fingers unless they hold the vessel (the step replans from here)."""
+        """Before a retry, back off to free space; the step then replans from wherever that leaves the arm.
+
+        Unless the fingers hold the vessel they open; then the TCP backs out along its approach
+        axis by ``RETRY_BACK_OFF`` (a failed attempt usually ends with the fingers at the handle or
+        around the vessel, where no transit can start).
+        """
         if not ep.vessel_in_hand:
-            ep.world.set_gripper(OPEN)
+            ep.gripper(OPEN)
+        X = np.eye(4)
+        p, R = ep.kin.fk(ep.q_hold)
+        X[:3, :3], X[:3, 3] = R, p - RETRY_BACK_OFF * R[:, 2]
+        ep.line(X, collision_check=False)
 
     def on_enter(self, ep: Episode) -> None:
         ep.step_name = self.name

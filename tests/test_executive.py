@@ -129,3 +129,14 @@ def test_after_an_abort_the_arm_holds_under_control_and_keeps_the_vessel():
     t_trip = result.steps[1].t_end
     assert result.sim_time_s >= t_trip + task.safety.hold_after_abort - 0.01  # the hold ran its full second
     assert result.vessel_held_after_abort is True
+
+
+def test_retry_backs_off_replans_and_tries_the_step_again_from_where_it_failed():
+    """retry: 1 on a stuck sash: the second attempt re-approaches and regrips (no invalid start), then sticks again."""
+    task = _task(scene={"station": {"sash": {"friction": 60.0}}}, steps=["open_window"],
+                 failure_policy={"mode": "retry", "times": 1})
+    result = run(task, metrics=False)
+    step = result.steps[0]
+    assert step.attempts == 2 and step.reason is Reason.WINDOW_STUCK, step.detail
+    second = [u for u in step.substates if u.attempt == 2]
+    assert [u.reason for u in second if u.name == "grip_handle"] == [Reason.OK]
