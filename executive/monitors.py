@@ -60,47 +60,45 @@ class SafetyMonitor:
     def __init__(self, spec: SafetySpec, world: World, gravity: float) -> None:
         self.spec = spec
         self.world = world
-        self.g = np.array([0.0, 0.0, -gravity])
+        self.gravity = gravity
         self.spill = math.radians(spec.spill_tilt_deg)
         self.max_tilt = math.radians(spec.vessel_tilt_deg)
         dt = world.dt
         self._alpha = 1.0 - math.exp(-2.0 * math.pi * spec.acceleration_filter * dt)
-        self._v_prev: np.ndarray | None = None
-        self._a = np.zeros(3)
+        self._v_prev: tuple[float, float, float] | None = None
+        self._a = [0.0, 0.0, 0.0]
         self._sat_cycles = 0
         self._sat_limit = max(1, int(round(spec.saturation_time / dt)))
-        self.peaks = {"tilt": 0.0, "liquid_tilt": 0.0, "acceleration": 0.0, "glass_force": 0.0, "grip_force": 0.0}
 
     def reset_motion(self) -> None:
         """Forget the saturation run (a new motion starts); the acceleration filter keeps its state."""
         self._sat_cycles = 0
 
     def sample(self) -> Sample:
-        """Read the vessel's state now and update the peaks."""
+        """Read the vessel's state now (runs every cycle: plain floats, no small numpy arrays)."""
         w = self.world
         axis, v = w.axis_and_velocity("vessel")
+        a = self._a
         if self._v_prev is not None:
-            a_raw = (v - self._v_prev) / w.dt
-            self._a += self._alpha * (a_raw - self._a)
+            k, inv_dt, vp = self._alpha, 1.0 / w.dt, self._v_prev
+            a = [a[i] + k * ((v[i] - vp[i]) * inv_dt - a[i]) for i in range(3)]
+            self._a = a
         self._v_prev = v
-        tilt = math.acos(max(-1.0, min(1.0, float(axis[2]))))
-        g_app = self._a - self.g  # the liquid's "up": opposite the apparent gravity g − a
-        n = float(np.linalg.norm(g_app))
-        liquid = math.acos(max(-1.0, min(1.0, float(axis @ g_app) / n))) if n > 1e-9 else math.pi
-        glass, pads = 0.0, [0.0, 0.0]
+        ax, ay, az = axis
+        tilt = math.acos(max(-1.0, min(1.0, az)))
+        gx, gy, gz = a[0], a[1], a[2] + self.gravity  # the liquid's "up": opposite the apparent gravity g − a
+        n = math.sqrt(gx * gx + gy * gy + gz * gz)
+        liquid = math.acos(max(-1.0, min(1.0, (ax * gx + ay * gy + az * gz) / n))) if n > 1e-9 else math.pi
+        glass, left, right = 0.0, 0.0, 0.0
         for body, link, f in w.normal_forces("vessel"):
-            if body == "robot" and link in _PADS:
-                pads[_PADS.index(link)] += f
+            if body == "robot" and link == _PADS[0]:
+                left += f
+            elif body == "robot" and link == _PADS[1]:
+                right += f
             else:
                 glass += f
-        s = Sample(w.time, tilt, liquid, self._a.copy(), glass, max(pads), sum(1 for f in pads if f > 0.5), axis)
-        pk = self.peaks
-        pk["tilt"] = max(pk["tilt"], tilt)
-        pk["liquid_tilt"] = max(pk["liquid_tilt"], liquid)
-        pk["acceleration"] = max(pk["acceleration"], float(np.linalg.norm(self._a)))
-        pk["glass_force"] = max(pk["glass_force"], glass)
-        pk["grip_force"] = max(pk["grip_force"], s.grip_force)
-        return s
+        return Sample(w.time, tilt, liquid, np.array(a), glass, max(left, right), (left > 0.5) + (right > 0.5),
+                      np.array(axis))
 
     def check(self, s: Sample, q: np.ndarray, q_ref: np.ndarray, saturated: bool, holding: bool) -> Outcome | None:
         """The first limit this cycle breaks, or ``None``.

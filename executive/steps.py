@@ -128,10 +128,7 @@ def release(ep: Episode) -> Outcome:
 def _sash_follows() -> Callable[[Episode, Sample], Outcome | None]:
     """While the hand moves the sash: the handle force stays within the limit and the sash follows."""
     def check(ep: Episode, s: Sample) -> Outcome | None:
-        f = 0.0
-        for c in ep.world.contacts("robot", "station"):
-            if c.link_b == "sash":
-                f += float((-c.normal_force * c.normal - c.friction_force)[2])
+        f = -ep.world.force_on("robot", "station", "sash")[2]  # the hand's force on the sash, vertical
         lim = ep.task.safety.handle_force
         opening = ep.world.sash_state()[0]
         if abs(f) > lim:

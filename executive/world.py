@@ -390,12 +390,12 @@ class World:
         R = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
         return np.array(pos) - R @ self._com_offset[uid], R
 
-    def axis_and_velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
-        """A free body's z axis in the world (3,) and its CoM velocity (m/s, (3,)): the monitors' per-cycle read."""
+    def axis_and_velocity(self, name: str) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """A free body's z axis in the world and its CoM velocity (m/s), as float triples: the monitors' per-cycle read."""
         uid, cid = self._ids[name], self._c
         x, y, z, w = pb.getBasePositionAndOrientation(uid, physicsClientId=cid)[1]
-        axis = np.array((2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)))
-        return axis, np.array(pb.getBaseVelocity(uid, physicsClientId=cid)[0])
+        axis = (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y))
+        return axis, pb.getBaseVelocity(uid, physicsClientId=cid)[0]
 
     def body_velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """Base linear velocity (m/s, at the centre of mass) and angular velocity (rad/s), world frame."""
@@ -425,6 +425,18 @@ class World:
                 friction_force=-(c[10] * np.array(c[11]) + c[12] * np.array(c[13])),
             ))
         return out
+
+    def force_on(self, body_a: str, body_b: str, link_b: str) -> tuple[float, float, float]:
+        """Contact force (N, world) that ``body_b``'s link exerts on ``body_a``: normal + friction, a cheap per-cycle read."""
+        fx = fy = fz = 0.0
+        li = self._links[body_b][link_b]
+        for c in pb.getContactPoints(bodyA=self._ids[body_a], bodyB=self._ids[body_b], linkIndexB=li, physicsClientId=self._c):
+            if c[8] <= 0.0:
+                n, f1, d1, f2, d2 = c[9], c[10], c[11], c[12], c[13]
+                fx += n * c[7][0] - f1 * d1[0] - f2 * d2[0]
+                fy += n * c[7][1] - f1 * d1[1] - f2 * d2[1]
+                fz += n * c[7][2] - f1 * d1[2] - f2 * d2[2]
+        return fx, fy, fz
 
     def normal_forces(self, body_a: str) -> list[tuple[str, str, float]]:
         """Touching contacts of ``body_a`` as (other body, other link, normal force N): the monitors' cheap read."""

@@ -116,3 +116,14 @@ def test_the_monitors_cheap_axis_read_equals_the_rotation_matrix(layout):
         _, R = world.body_pose("vessel")
     np.testing.assert_allclose(axis, R[:, 2], atol=1e-9)
     np.testing.assert_allclose(v, 0.0, atol=1e-12)
+
+
+def test_the_cheap_force_read_equals_the_full_contact_sum(layout):
+    """force_on (the per-cycle read) is the same physics as net_contact_force: the floor carries the vessel's weight."""
+    model = ArmModel()
+    with World(layout, sim_spec()) as world:
+        for _ in range(50):
+            q, _ = world.arm_state()
+            world.step(model.gravity(q))
+        np.testing.assert_allclose(world.force_on("vessel", "station", "station_frame"),
+                                   world.net_contact_force("vessel", "station"), atol=1e-9)
