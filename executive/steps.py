@@ -229,12 +229,14 @@ def _holder_rim(ep: Episode, s: Sample) -> Outcome | None:
     return None
 
 
-def verify_seated(ep: Episode) -> Outcome:
+def _placement(ep: Episode, target_W: np.ndarray) -> tuple[float, float, float]:
+    """Where the vessel stands against ``target_W``: horizontal offset (m), height above it (m), tilt (rad)."""
     p = _vessel_bottom(ep)
-    seat = ep.layout.holder_seat_W
-    off = float(np.linalg.norm(p[:2] - seat[:2]))
-    dz = p[2] - seat[2]
-    tilt = _tilt(ep)
+    return float(np.linalg.norm(p[:2] - target_W[:2])), float(p[2] - target_W[2]), _tilt(ep)
+
+
+def verify_seated(ep: Episode) -> Outcome:
+    off, dz, tilt = _placement(ep, ep.layout.holder_seat_W)
     clear = ep.task.scene.holder.clearance
     if dz > SEAT_TOL or off > clear + 0.001 or tilt > UPRIGHT:
         return Outcome.fail(Reason.HOLDER_COLLISION, f"vessel not seated: {dz * 1e3:.1f} mm above the socket floor, "
@@ -244,11 +246,7 @@ def verify_seated(ep: Episode) -> Outcome:
 
 
 def verify_returned(ep: Episode) -> Outcome:
-    p = _vessel_bottom(ep)
-    home = ep.layout.vessel_home_W
-    off = float(np.linalg.norm(p[:2] - home[:2]))
-    dz = p[2] - home[2]
-    tilt = _tilt(ep)
+    off, dz, tilt = _placement(ep, ep.layout.vessel_home_W)
     if off > HOME_TOL or abs(dz) > SEAT_TOL or tilt > UPRIGHT:
         return Outcome.fail(Reason.GRASP_LOST, f"vessel {off * 1e3:.1f} mm from its place, {dz * 1e3:.1f} mm above "
                             f"the floor, tilt {math.degrees(tilt):.1f}° (tolerance {HOME_TOL * 1e3:.0f} mm)",

@@ -186,6 +186,8 @@ class World:
         self._viscous = np.zeros(6)
         self._coulomb = np.zeros(6)
         self._has_friction = False
+        self._steps = 0  #: physics steps taken since the clock started
+        self._qd, self._qd_step = np.zeros(6), -1  # the last arm_state() read and the step it belongs to
         self._ext: list[tuple[int, int, np.ndarray, np.ndarray]] = []
         self.last_tau = np.zeros(6)  #: torque actually applied in the last step (after saturation), N·m
         self.saturated = np.zeros(6, dtype=bool)  #: which joints saturated in the last step
@@ -343,7 +345,8 @@ class World:
         self.last_tau = applied
         cid = self._c
         if self._has_friction:
-            qd = np.array([s[1] for s in pb.getJointStates(self.robot, self.arm, physicsClientId=cid)])
+            # this cycle's velocities: arm_state() has usually read them already
+            qd = self._qd if self._qd_step == self._steps else self.arm_state()[1]
             applied = applied - self._viscous * qd - self._coulomb * np.tanh(qd / 1e-3)
         # hot path (1 kHz): plain PyBullet calls with the client id, no wrapper
         pb.setJointMotorControlArray(self.robot, self.arm, pb.TORQUE_CONTROL, forces=applied.tolist(), physicsClientId=cid)
@@ -352,6 +355,7 @@ class World:
             pb.applyExternalForce(uid, li, f.tolist(), x.tolist(), pb.WORLD_FRAME, physicsClientId=cid)
         self._ext.clear()
         pb.stepSimulation(physicsClientId=cid)
+        self._steps += 1
         self._t += self.dt
         if self.gui:
             lag = self._wall0 + self._t - _time.perf_counter()
@@ -362,7 +366,8 @@ class World:
     def arm_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions (rad) and velocities (rad/s), each (6,)."""
         s = pb.getJointStates(self.robot, self.arm, physicsClientId=self._c)
-        return np.array([x[0] for x in s]), np.array([x[1] for x in s])
+        self._qd, self._qd_step = np.array([x[1] for x in s]), self._steps
+        return np.array([x[0] for x in s]), self._qd
 
     def finger_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Finger positions (m, 0 closed … 0.025 open) and their servo forces (N), each (2,)."""
