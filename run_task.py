@@ -20,7 +20,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent
 DEFAULT_TASK = ROOT / "tasks" / "electrolyte_transfer.yaml"
-CONTROLLERS = ("mbsmc", "nmbsmc", "pid")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -30,6 +29,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    from executive.task.control import CONTROLLER_NAMES as CONTROLLERS  # the registry's names
+
     p = _Parser(description="Run a pick-and-place lab task (open the window, grasp the vessel, place it in the "
                             "holder, return it, close the window) in PyBullet with the chosen torque controller.")
     p.add_argument("--task", type=Path, default=DEFAULT_TASK,
@@ -53,26 +54,25 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    if args.controller == "all":
-        from executive.evaluation.compare import compare_main
-
-        return compare_main(args.task, seed=args.seed, report_dir=args.report, quiet=args.quiet)
     from executive.errors import ExecutiveError, SpecError
-    from executive.machine import Entered, Exited
     from executive.outcome import Reason
-    from executive.report import report_dict, skipped_report, step_table, write_report
-    from executive.runner import run_task
-    from executive.task import load_task
+    from executive.run.machine import Entered, Exited
+    from executive.run.report import step_table, write_report
+    from executive.run.result import not_run
+    from executive.task.spec import load_task
 
     try:
-        task, digest = load_task(args.task)
+        task = load_task(args.task)
     except SpecError as exc:
         sys.stderr.write(f"run_task.py: invalid task: {exc}\n")
         return 2
     if args.seed is not None:
-        task = task.model_copy(update={"seed": args.seed})
-    controller = args.controller or task.controller.name
-    task_path = str(args.task)
+        task = task.with_seed(args.seed)
+    if args.controller == "all":
+        return compare_main(task, report_dir=args.report, quiet=args.quiet)
+    if args.controller is not None:
+        task = task.with_controller(args.controller)
+    from executive.run.runner import run_task
 
     def progress(path: str, event) -> None:
         if args.quiet:
@@ -86,34 +86,52 @@ def main(argv: list[str] | None = None) -> int:
             sys.stderr.write(f"[t = {event.record.t_end:7.2f} s] {parts[1]:16s} -> {mark}\n")
 
     if not args.quiet:
-        sys.stderr.write(f"task {task_path} · controller {controller} · seed {task.seed}\n")
+        sys.stderr.write(f"task {task.source} · controller {task.controller.name} · seed {task.seed}\n")
     wall0 = time.perf_counter()
     try:
-        result = run_task(task, controller=controller, gui=args.gui, progress=progress)
+        result = run_task(task, gui=args.gui, progress=progress)
     except ExecutiveError as exc:  # a fault (missing asset, simulator failure): say it in one line
         sys.stderr.write(f"run_task.py: {exc}\n")
         if args.report:
-            write_report(skipped_report(task, task_path=task_path, task_sha256=digest, controller=controller,
-                                        reason=Reason.NUMERICAL_FAULT, detail=str(exc),
-                                        wall_time_s=time.perf_counter() - wall0), args.report)
+            write_report(not_run(task, Reason.NUMERICAL_FAULT, str(exc), wall_time_s=time.perf_counter() - wall0)
+                         .report(), args.report)
         return 2
     except KeyboardInterrupt:
         sys.stderr.write("run_task.py: interrupted before a result was available\n")
         if args.report:
-            write_report(skipped_report(task, task_path=task_path, task_sha256=digest, controller=controller,
-                                        reason=Reason.INTERRUPTED, detail="interrupted before the first step",
-                                        wall_time_s=time.perf_counter() - wall0), args.report)
+            write_report(not_run(task, Reason.INTERRUPTED, "interrupted before the first step",
+                                 wall_time_s=time.perf_counter() - wall0).report(), args.report)
         return 1
-    report = report_dict(result, task_path=task_path, task_sha256=digest)
+    report = result.report()
     if args.report:
         path = write_report(report, args.report)
     print(step_table(report["steps"]))
-    print(f"\n{'SUCCESS' if result.success else 'FAILED'} · {controller} · seed {task.seed} · "
+    print(f"\n{'SUCCESS' if result.success else 'FAILED'} · {result.controller} · seed {task.seed} · "
           f"simulated {result.sim_time_s:.1f} s in {result.wall_time_s:.1f} s wall "
-          f"({report['real_time_factor'] or 0:.1f}x real time, planning {result.plan_time_s:.1f} s)")
+          f"({result.real_time_factor or 0:.1f}x real time, planning {result.plan_time_s:.1f} s)")
     if args.report:
         print(f"report: {path}")
     return 0 if result.success else 1
+
+
+def compare_main(task, *, report_dir: Path, quiet: bool) -> int:
+    """``--controller all``: compare the three controllers and print the summary.
+
+    Returns the exit code: 0 when every run completed (whatever their outcomes), 1 when one
+    could not run or the comparison was interrupted.
+    """
+    from executive.run.compare import compare
+
+    log = None if quiet else (lambda line: sys.stderr.write(line + "\n"))
+    if not quiet:
+        sys.stderr.write(f"task {task.source} · controllers mbsmc, nmbsmc, pid · seed {task.seed}\n")
+    cmp = compare(task, report_dir=report_dir, log=log)
+    print(cmp.outcomes())
+    print()
+    print(cmp.headline())
+    print(f"\ncompared {len(cmp.runs)} controllers in {cmp.wall_time_s:.1f} s wall · "
+          f"comparison: {Path(report_dir) / 'comparison.md'}")
+    return 0 if cmp.complete else 1
 
 
 if __name__ == "__main__":

@@ -14,8 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from executive.evaluation.compare import compare
-from executive.task import load_task
+from executive.run.compare import compare
+from executive.task.spec import load_task
 
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "electrolyte_transfer.yaml"
 
@@ -26,13 +26,13 @@ def main() -> None:
     ap.add_argument("--out", type=Path, help="report directory (default: a temporary one, removed)")
     ap.add_argument("--seed", type=int)
     args = ap.parse_args()
-    task, digest = load_task(args.task)
+    task = load_task(args.task)
     if args.seed is not None:
-        task = task.model_copy(update={"seed": args.seed})
+        task = task.with_seed(args.seed)
     with tempfile.TemporaryDirectory() as tmp:
         out = args.out or Path(tmp)
         t0 = time.perf_counter()
-        cmp = compare(task, task_path=str(args.task), task_sha256=digest, report_dir=out)
+        cmp = compare(task, report_dir=out)
         wall = time.perf_counter() - t0
         for r in cmp.runs:
             failed = next((s for s in r.steps if s.reason.value not in ("ok", "skipped")), None)

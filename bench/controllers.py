@@ -2,9 +2,10 @@
 
     python bench/controllers.py [--task tasks/electrolyte_transfer.yaml]
 
-Gains: MBSMC the paper's 100/1/60 (its PSO result); NMBSMC and PID the PSO results of
-:mod:`executive.tune` (:data:`executive.tune.TUNED`) — NMBSMC at the paper's 100/1/60 is
-also run and printed, it is unstable on wrist 3 at 1 kHz (see the printed figures).
+Gains: each law's defaults — MBSMC the paper's 100/1/60 (its PSO result); NMBSMC and PID
+the PSO results of :mod:`executive.control.tune`, on the same loop the tasks run
+(:mod:`executive.control.loop`) — NMBSMC at the paper's 100/1/60 is also run and printed:
+it is unstable on wrist 3 at 1 kHz (see the printed figures).
 Prints per-joint figures, then one JSON line keyed mbsmc / nmbsmc / pid with:
 
     joint_rmse_max          max over joints of RMSE(q − q_d), rad
@@ -24,12 +25,14 @@ import time
 import numpy as np
 
 from executive.control import make
-from executive.model import ArmModel
-from executive.tracking import Reference, TrackingLog
-from executive.tune import DEFAULT_TASK, TUNED, load_task, run
+from executive.control.tune import DEFAULT_TASK, TrackingRun, run
+from executive.evaluation.tracking import torque_second_difference
+from executive.motion.smoothing import excursion
+from executive.sim.model import ArmModel
+from executive.task.spec import load_task
 
 
-def us_per_call(name: str, gains, log: TrackingLog, model: ArmModel, reps: int = 3) -> float:
+def us_per_call(name: str, gains, log: TrackingRun, model: ArmModel, reps: int = 3) -> float:
     c = make(name, gains, model)
     r, dt = log.reference, log.reference.dt
     n = min(log.t.size, 5000)
@@ -45,7 +48,7 @@ def us_per_call(name: str, gains, log: TrackingLog, model: ArmModel, reps: int =
     return best
 
 
-def figures(log: TrackingLog) -> dict[str, float | list[float]]:
+def figures(log: TrackingRun) -> dict[str, float | list[float]]:
     rest = log.t > log.t[-1] - 1.0
     e = log.error
     rmse = log.joint_rmse()
@@ -53,8 +56,8 @@ def figures(log: TrackingLog) -> dict[str, float | list[float]]:
     return {
         "joint_rmse": rmse.tolist(), "joint_rmse_max": float(rmse.max()),
         "steady_state_error": sse.tolist(), "steady_state_error_max": float(sse.max()),
-        "effort": float(log.effort().sum()), "chattering_joint": log.chattering().tolist(),
-        "chattering": float(log.chattering().max()), "saturation_fraction": log.saturation_fraction(),
+        "effort": float(log.effort().sum()), "chattering_joint": torque_second_difference(log.tau).tolist(),
+        "chattering": float(torque_second_difference(log.tau).max()), "saturation_fraction": log.saturation_fraction(),
     }
 
 
@@ -64,9 +67,9 @@ def main() -> None:
     a = ap.parse_args()
     task = load_task(a.task)
     home = np.array(task.scene.robot.home)
-    ref = Reference.excursion(home, dt=task.sim.time_step, duration=10.0)
+    ref = excursion(home, dt=task.sim.time_step, duration=10.0)
     model = ArmModel()
-    runs = {"mbsmc": None, "nmbsmc": TUNED["nmbsmc"], "pid": TUNED["pid"], "nmbsmc@paper": {"P1": 100.0, "P2": 1.0, "P3": 60.0}}
+    runs = {"mbsmc": None, "nmbsmc": None, "pid": None, "nmbsmc@paper": {"P1": 100.0, "P2": 1.0, "P3": 60.0}}
     out: dict[str, dict] = {}
     np.set_printoptions(linewidth=140, formatter={'float': '{:.2e}'.format})
     print(f"reference: {ref.duration:.1f} s excursion around home, plant: {task.plant!r}")
@@ -78,7 +81,7 @@ def main() -> None:
         f = figures(log)
         f["us_per_call"] = us_per_call(name, gains, log, model)
         f["us_per_cycle_loop"] = wall / log.t.size * 1e6
-        print(f"\n{key}  gains={gains or 'defaults (paper 100/1/60)'}")
+        print(f"\n{key}  gains={gains or 'defaults'}")
         print(f"  joint RMSE (rad)       {np.array(f['joint_rmse'])}  max {f['joint_rmse_max']:.2e}")
         print(f"  steady-state |e| (rad) {np.array(f['steady_state_error'])}  max {f['steady_state_error_max']:.2e}")
         print(f"  chattering (N·m)       {np.array(f['chattering_joint'])}")

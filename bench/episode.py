@@ -12,8 +12,8 @@ import json
 import time
 from pathlib import Path
 
-from executive.runner import run_task
-from executive.task import load_task
+from executive.run.runner import run_task
+from executive.task.spec import load_task
 
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "electrolyte_transfer.yaml"
 
@@ -23,7 +23,7 @@ def main() -> None:
     ap.add_argument("--task", type=Path, default=TASK)
     ap.add_argument("--controller", default="mbsmc")
     args = ap.parse_args()
-    task, _ = load_task(args.task)
+    task = load_task(args.task)
     t0 = time.perf_counter()
     r = run_task(task, controller=args.controller, metrics=False)
     wall = time.perf_counter() - t0

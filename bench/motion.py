@@ -17,10 +17,13 @@ import numpy as np
 import pinocchio as pin
 import pybullet as p
 
-from executive.model import ArmModel
-from executive.motion import CollisionChecker, Planner, SmoothingConfig, pose, smooth, solve_ik
-from executive.scene import ROBOT_URDF, build_scene
-from executive.spec import SceneSpec, load_yaml, validate
+from executive.sim.model import ArmModel
+from executive.motion import CollisionChecker, Planner, pose, smooth, solve_ik
+from executive.task.motion import SmoothingConfig
+from executive.robot import ROBOT_URDF
+from executive.sim.scene import build_scene
+from executive.task.loader import load_yaml, validate
+from executive.task.scene import SceneSpec
 
 R_HANDLE = np.column_stack([[0, 0, 1], [0, -1, 0], [1, 0, 0]]).astype(float)
 R_VESSEL = np.column_stack([[0, 1, 0], [0, 0, 1], [1, 0, 0]]).astype(float)
@@ -82,7 +85,7 @@ def main() -> None:
     print(f"collision check: {cc_us:.1f} µs ({c.n_pairs} pairs)")
     # the task's six joint-space transits (IK seeded from the previous configuration, as the task does)
     from executive.motion import Attached
-    from executive.poses import GraspGeometry
+    from executive.motion.poses import GraspGeometry
     G, v = GraspGeometry(lay), spec.vessel
     c_open = CollisionChecker(lay, sash_opening=0.25)
     c_held = CollisionChecker(lay, sash_opening=0.25, vessel_W=None, finger_opening=0.020,

@@ -17,10 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from executive.model import ArmModel
-from executive.scene import build_scene
-from executive.spec import SceneSpec, SimSpec, load_yaml, validate
-from executive.world import World
+from executive.sim.model import ArmModel
+from executive.sim.scene import build_scene
+from executive.task.loader import load_yaml, validate
+from executive.task.scene import SceneSpec, SimSpec
+from executive.sim.world import World
 
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "electrolyte_transfer.yaml"
 

@@ -7,9 +7,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from executive.scene import build_scene
-from executive.spec import SceneSpec, SimSpec, load_yaml, validate
-from executive.world import World
+from executive.sim.scene import build_scene
+from executive.task.loader import load_yaml, validate
+from executive.task.scene import SceneSpec, SimSpec
+from executive.sim.world import World
 
 ROOT = Path(__file__).resolve().parent.parent
 TASK = ROOT / "tasks" / "electrolyte_transfer.yaml"

@@ -1,14 +1,130 @@
-"""Pick-and-place task executive for the self-driving chemistry lab's mobile manipulator.
+"""executive — a pick-and-place task executive for a self-driving chemistry lab's mobile manipulator.
 
-The package follows the data path: YAML task → frozen spec → state machine → motion and
-control → world (PyBullet, the only module that imports it) → report.
+A UR5e + Robotiq Hand-E on a stationary Ridgeback opens a mixing station's sash, takes out a
+vessel of electrolyte, places it in a holder, returns it and closes the sash, in PyBullet,
+with the torque controller you choose. The public API, for scripts and notebooks::
+
+    import executive as ex
+
+    task = ex.load_task("tasks/electrolyte_transfer.yaml")   # a frozen, validated TaskSpec
+    result = ex.run(task, controller="pid", seed=3)          # a RunResult
+    result.success, [(s.name, s.reason) for s in result.steps], result.report()
+    cmp = ex.compare(task, controllers=("mbsmc", "nmbsmc", "pid"), seed=7)
+    print(cmp.outcomes())
+
+A run is a pure function of (task, controller, seed): its inputs and result pickle, and no
+state is carried from one run to the next in a process.
+
+The package follows the data path, one layer per sub-package, each importing only the
+layers before it: ``robot``/``outcome``/``errors`` → ``evaluation`` (pure metrics, tables,
+plots) → ``task`` (task file → frozen spec) → ``sim`` (PyBullet world — the only module
+that imports it —, scene, Pinocchio model, plant) → ``motion`` (poses, IK, collision,
+RRT*, Ruckig, the trajectory type) → ``control`` (laws, the one control loop, tuning) →
+``run`` (state machine, steps, episode, monitors, runner, reports, compare). Names here
+load their modules on first use, so ``import executive`` stays light.
 """
 
-from pathlib import Path as _Path
+from __future__ import annotations
 
-__all__ = ["ASSETS_DIR", "REPO_ROOT"]
+import importlib
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
-#: The repository root (the project is installed editable, as the README says).
-REPO_ROOT: _Path = _Path(__file__).resolve().parent.parent
-#: The project's URDFs and meshes (``assets/`` at the repository root).
-ASSETS_DIR: _Path = REPO_ROOT / "assets"
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and readers only
+    from executive.errors import ExecutiveError, SpecError
+    from executive.outcome import Outcome, Reason
+    from executive.run.compare import Comparison
+    from executive.run.result import RunResult, StepResult, SubResult
+    from executive.run.runner import Keyframes, Progress
+    from executive.task.spec import TaskSpec
+
+__all__ = [
+    "CONTROLLERS",  # the registered controllers' names, in the paper's order
+    "load_task",
+    "run",
+    "compare",
+    "TaskSpec",
+    "RunResult",
+    "StepResult",
+    "SubResult",
+    "Comparison",
+    "Outcome",
+    "Reason",
+    "ExecutiveError",
+    "SpecError",
+]
+
+_TYPES = {
+    "CONTROLLERS": "executive.task.control",
+    "TaskSpec": "executive.task.spec",
+    "RunResult": "executive.run.result",
+    "StepResult": "executive.run.result",
+    "SubResult": "executive.run.result",
+    "Comparison": "executive.run.compare",
+    "Outcome": "executive.outcome",
+    "Reason": "executive.outcome",
+    "ExecutiveError": "executive.errors",
+    "SpecError": "executive.errors",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _TYPES.get(name)
+    if module is None:
+        raise AttributeError(f"module 'executive' has no attribute {name!r}")
+    return getattr(importlib.import_module(module), "CONTROLLER_NAMES" if name == "CONTROLLERS" else name)
+
+
+def load_task(path: str | Path) -> "TaskSpec":
+    """Read and validate a task file (strict YAML → frozen :class:`TaskSpec`).
+
+    Raises:
+        SpecError: one line naming the file, the key path and what is wrong.
+    """
+    from executive.task.spec import load_task as _load
+
+    return _load(path)
+
+
+def run(task: "TaskSpec", *, controller: str | None = None, seed: int | None = None, gui: bool = False,
+        progress: "Progress | None" = None, metrics: bool = True, keep_log: bool = True,
+        keyframes: "Keyframes | None" = None) -> "RunResult":
+    """Run every step of ``task`` once and return what happened, step by step.
+
+    Args:
+        task: from :func:`load_task` (or built in code).
+        controller: ``"mbsmc"``, ``"nmbsmc"`` or ``"pid"``; default the task's. The task's gains
+            apply when it names the same law, else the law's defaults.
+        seed: overrides the task's seed (every random stream is spawned from it).
+        gui: PyBullet's GUI, paced to real time (needs a display).
+        progress: called as ``progress(path, event)`` on every state entry and exit.
+        metrics: compute the whole-run and per-step metrics.
+        keep_log: keep the per-cycle arrays in the result.
+        keyframes: called as ``keyframes(episode, step_name)`` when each step ends.
+
+    Returns:
+        A :class:`RunResult`: ``success``, ``steps`` (reason, detail, times, metrics per step),
+        ``report()`` (the ``report.json`` document). Expected failures are outcomes in it;
+        only faults (a missing asset, a simulator that went away) raise :class:`ExecutiveError`.
+    """
+    from executive.run.runner import run_task
+
+    if seed is not None:
+        task = task.with_seed(seed)
+    return run_task(task, controller=controller, gui=gui, progress=progress, metrics=metrics, keep_log=keep_log,
+                    keyframes=keyframes)
+
+
+def compare(task: "TaskSpec", *, controllers: Sequence[str] | None = None, seed: int | None = None,
+            report_dir: str | Path | None = None, keyframes: bool = True,
+            log: Callable[[str], None] | None = None) -> "Comparison":
+    """Run several controllers on the same task, seed and disturbances, and compare them.
+
+    With ``report_dir`` it writes ``comparison.md``/``.csv``, plots, keyframes and each run's
+    ``report.json`` there. The result's ``outcomes()`` and ``headline()`` are markdown tables.
+    ``controllers`` defaults to every registered one.
+    """
+    from executive.run.compare import compare as _compare
+    from executive.task.control import CONTROLLER_NAMES
+
+    return _compare(task, controllers=CONTROLLER_NAMES if controllers is None else controllers, seed=seed, report_dir=report_dir, keyframes=keyframes, log=log)

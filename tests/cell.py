@@ -12,8 +12,8 @@ import numpy as np
 import pinocchio as pin
 from ruckig import InputParameter, Result, Ruckig, Trajectory
 
-from executive.model import ArmModel
-from executive.world import World
+from executive.sim.model import ArmModel
+from executive.sim.world import World
 
 #: tool orientations (columns: finger axis x, y, approach z) for a horizontal approach along +x
 R_VESSEL = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # fingers close along world y

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from executive.scene import SceneLayout, build_scene
-from executive.spec import SceneSpec, SimSpec, load_yaml, validate
+from executive.sim.scene import SceneLayout, build_scene
+from executive.task.loader import load_yaml, validate
+from executive.task.scene import SceneSpec, SimSpec
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_TASK = ROOT / "tasks" / "electrolyte_transfer.yaml"

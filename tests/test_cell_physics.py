@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from executive.model import ArmModel, Payload
-from executive.scene import build_scene, vessel_inertia
-from executive.world import World
+from executive.sim.model import ArmModel, Payload
+from executive.sim.scene import build_scene, vessel_inertia
+from executive.sim.world import World
 
 from cell import HOLDER_SEED, R_HANDLE, R_VESSEL, hold, ik, joint_reference, line_reference, track
 from conftest import scene_spec, sim_spec

@@ -11,11 +11,12 @@ from typing import Any
 import pytest
 
 from executive.evaluation import paper
-from executive.evaluation.compare import (
-    CONTROLLERS, PAPER_ROWS, comparison_csv, comparison_markdown, compare_main, metric_cells, success_matrix,
-)
+from executive.evaluation.tables import PAPER_ROWS, comparison_csv, comparison_markdown, metric_cells, success_matrix
 from executive.outcome import Reason
-from executive.spec import load_yaml
+from executive.task.control import CONTROLLER_NAMES as CONTROLLERS
+from executive.task.loader import load_yaml
+
+import run_task
 
 ROOT = Path(__file__).resolve().parent.parent
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -115,7 +116,8 @@ def _short_task(tmp_path: Path) -> Path:
 def test_compare_mode_on_a_short_task_writes_every_file_table_row_and_a_real_png(tmp_path: Path):
     """Three ~15 s simulated runs of open_window: every report, table row, plot and keyframe must exist."""
     out = tmp_path / "cmp"
-    rc = compare_main(_short_task(tmp_path), seed=3, report_dir=out, quiet=True)
+    rc = run_task.main(["--task", str(_short_task(tmp_path)), "--controller", "all", "--seed", "3", "--report", str(out),
+                        "--quiet"])
     assert rc == 0  # every run completed
     md = (out / "comparison.md").read_text()
     rows = list(csv.DictReader(io.StringIO((out / "comparison.csv").read_text())))

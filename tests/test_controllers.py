@@ -8,18 +8,25 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from executive.control import REGISTRY, ControllerSpec, check_controller, make
-from executive.control.config import PlantSpec
+from executive.control import REGISTRY, check_controller, make
+from executive.task.control import PlantSpec
 from executive.errors import SpecError
-from executive.model import ArmModel
-from executive.plant import Plant
-from executive.scene import build_scene
-from executive.spec import validate
-from executive.tracking import Reference, chattering
-from executive.tune import TUNED, load_task, run
-from executive.world import TORQUE_LIMITS, World
+from executive.sim.model import ArmModel
+from executive.sim.plant import Plant
+from executive.sim.scene import build_scene
+from executive.task.loader import validate
+from executive.control.tune import DEFAULT_TASK, run
+from executive.evaluation.tracking import torque_second_difference as chattering
+from executive.motion.smoothing import excursion
+from executive.motion.trajectory import Trajectory
+from executive.task.control import ControllerSpec, NMBSMCGains
+from executive.task.spec import load_task
+from executive.robot import TORQUE_LIMITS as _TL
+from executive.sim.world import World
 
-TASK = load_task()
+TORQUE_LIMITS = np.array(_TL)
+
+TASK = load_task(DEFAULT_TASK)
 HOME = np.array(TASK.scene.robot.home)
 DT = TASK.sim.time_step
 
@@ -118,8 +125,8 @@ def test_a_delayed_command_reaches_the_joints_whole_cycles_later_and_noise_is_se
 
 # ------------------------------------------------------------------ physics (PyBullet)
 @pytest.fixture(scope="module")
-def reference() -> Reference:
-    return Reference.excursion(HOME, dt=DT, duration=10.0)
+def reference() -> Trajectory:
+    return excursion(HOME, dt=DT, duration=10.0)
 
 
 @pytest.mark.slow
@@ -135,7 +142,7 @@ def test_mbsmc_tracks_the_10s_reference_within_the_papers_threshold_under_the_de
 def test_mbsmc_sigma_reaches_zero_in_the_time_sigma_dot_equals_minus_p3_tanh_sigma_predicts():
     # start 0.05 rad off on every joint: σ0 = P1·0.05 = 5; on the nominal plant
     # t(σ0 → σ1) = ln(sinh σ0 / sinh σ1)/P3 = 0.11 s for σ1 = 0.1; then |σ| keeps decaying.
-    ref = Reference.hold(HOME - 0.05, 1.0, DT)
+    ref = Trajectory.hold(HOME - 0.05, 1.0, DT)
     log = run("mbsmc", None, TASK, ref, plant=PlantSpec.ideal())
     sigma = np.abs(100.0 * log.error + 1.0 * (log.qd - ref.qd))
     assert np.allclose(sigma[0], 5.0)
@@ -148,7 +155,7 @@ def test_mbsmc_sigma_reaches_zero_in_the_time_sigma_dot_equals_minus_p3_tanh_sig
 @pytest.mark.slow
 def test_mbsmc_sigma_stays_small_after_reaching_under_the_default_mismatch():
     # the mismatch d leaves |σ| ≈ P2·|M⁻¹d|/P3 ≪ σ0: the surface is reached and held
-    ref = Reference.hold(HOME - 0.05, 1.5, DT)
+    ref = Trajectory.hold(HOME - 0.05, 1.5, DT)
     log = run("mbsmc", None, TASK, ref)
     sigma = np.abs(100.0 * log.error + 1.0 * (log.qd - ref.qd))
     assert np.all(np.mean(sigma[log.t > 0.5], axis=0) < 0.05 * sigma[0])
@@ -157,9 +164,9 @@ def test_mbsmc_sigma_stays_small_after_reaching_under_the_default_mismatch():
 @pytest.mark.slow
 def test_nmbsmc_holds_a_pose_with_the_error_its_gains_and_the_unmodelled_gravity_predict(model):
     # at rest U = −P1·e − P3·tanh(P1·e) must carry G(q): per joint P1·e + P3·tanh(P1·e) = −G_j
-    g = TUNED["nmbsmc"]
+    g = NMBSMCGains().model_dump()
     q_hold = HOME + np.array([0.0, 0.3, -0.3, 0.0, 0.0, 0.0])  # arm more outstretched: more gravity
-    log = run("nmbsmc", g, TASK, Reference.hold(q_hold, 3.0, DT), plant=PlantSpec.ideal())
+    log = run("nmbsmc", g, TASK, Trajectory.hold(q_hold, 3.0, DT), plant=PlantSpec.ideal())
     e = np.mean(log.error[-200:], axis=0)
     G = model.gravity(log.q[-1])
     P1, P3 = np.array(g["P1"]), np.array(g["P3"])
@@ -178,7 +185,7 @@ def test_pid_integral_removes_the_gravity_load_a_pd_would_leave():
     # holding a pose, gravity is a constant load: PD leaves e ≈ −G/Kp; the integral drives it
     # to 0 as exp(−t·Ki/Kp). The tuned Ki/Kp of θ1–θ3 is 0.1/s (a 10 s integral time), so Ki
     # is raised to Kp·1/s here: 4 s then leave ≈ e^−4 ≈ 2 % of the PD error.
-    ref = Reference.hold(HOME, 4.0, DT)
+    ref = Trajectory.hold(HOME, 4.0, DT)
     kp = make("pid").kp
     pid = run("pid", {"ki": tuple(kp)}, TASK, ref, plant=PlantSpec.ideal())
     pd = run("pid", {"ki": 0.0}, TASK, ref, plant=PlantSpec.ideal())
@@ -194,7 +201,7 @@ def test_pid_anti_windup_keeps_the_overshoot_after_a_saturating_step_bounded():
     # a 1 rad step of the base joint saturates it for most of the slew; with a strong integral
     # (Ki = 4·Kp, a 0.25 s integral time) a wound-up ∫e would carry the joint far past the target
     q1 = HOME + np.array([1.0, 0, 0, 0, 0, 0])
-    ref = Reference(DT, np.tile(q1, (3000, 1)), np.zeros((3000, 6)), np.zeros((3000, 6)))
+    ref = Trajectory(DT, np.tile(q1, (3000, 1)), np.zeros((3000, 6)), np.zeros((3000, 6)))
     ki = tuple(4.0 * make("pid").kp)
     overshoot = {}
     for aw in (True, False):
@@ -207,8 +214,7 @@ def test_pid_anti_windup_keeps_the_overshoot_after_a_saturating_step_bounded():
 @pytest.mark.slow
 def test_tanh_switching_chatters_less_than_sign_switching_with_the_same_gains():
     # sign(σ) flips the full ±(M/P2)·P3 every time σ crosses zero; tanh(σ) is linear near 0
-    ref = Reference.excursion(HOME, dt=DT, duration=None, scale=0.5)
-    ref = Reference(DT, ref.q[:2000], ref.qd[:2000], ref.qdd[:2000])
+    ref = excursion(HOME, dt=DT, duration=None, scale=0.5).head(2000)
     chat = {s: chattering(run("mbsmc", None, TASK, ref, switching=s).tau) / TORQUE_LIMITS for s in ("tanh", "sign")}
     assert np.all(chat["tanh"] < chat["sign"]), chat
     assert np.mean(chat["sign"]) > 3 * np.mean(chat["tanh"])

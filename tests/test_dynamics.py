@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from executive.model import ArmModel, full_model
-from executive.world import World
+from executive.sim.model import ArmModel, full_model
+from executive.sim.world import World
 
 from conftest import sim_spec
 

@@ -8,8 +8,8 @@ import pytest
 
 import run_task
 from executive.outcome import Reason
-from executive.runner import run_task as run
-from executive.task import TaskSpec, load_task
+from executive.run.runner import run_task as run
+from executive.task.spec import TaskSpec, load_task
 
 from conftest import DEFAULT_TASK
 
@@ -20,7 +20,7 @@ REGRESSION_SEEDS = (7, 1, 2, 3)
 
 
 def _task(**updates) -> TaskSpec:
-    task, _ = load_task(DEFAULT_TASK)
+    task = load_task(DEFAULT_TASK)
     doc = task.model_dump(mode="json")
 
     def merge(base, upd):

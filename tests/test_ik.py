@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from executive.model import ArmModel
+from executive.sim.model import ArmModel
 from executive.motion import CollisionChecker, solve_ik, pose
-from executive.scene import build_scene
-from executive.spec import SceneSpec, load_yaml, validate
+from executive.sim.scene import build_scene
+from executive.task.loader import load_yaml, validate
+from executive.task.scene import SceneSpec
 
 
 @pytest.fixture(scope="module")

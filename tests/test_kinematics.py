@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from executive.model import ArmModel
+from executive.sim.model import ArmModel
 
 # UR5e standard DH (a, d, alpha), UR's "DH Parameters for calculations of kinematics and dynamics".
 DH = [(0.0, 0.1625, np.pi / 2), (-0.425, 0.0, 0.0), (-0.3922, 0.0, 0.0),
@@ -60,7 +60,7 @@ def test_committed_urdf_is_what_its_generator_writes():
     """The URDF's numbers live in make_urdf.py; a hand edit of the URDF alone would drift from its sources."""
     import importlib.util
 
-    from executive.scene import ROBOT_URDF
+    from executive.robot import ROBOT_URDF
 
     spec = importlib.util.spec_from_file_location("make_urdf", ROBOT_URDF.with_name("make_urdf.py"))
     mod = importlib.util.module_from_spec(spec)

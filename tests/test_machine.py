@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import pytest
 
 from executive.errors import ExecutiveError, SpecError
-from executive.machine import (
+from executive.run.machine import (
     Entered,
     Event,
     Exited,

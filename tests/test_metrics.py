@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from executive.evaluation import metrics as m
+from executive.evaluation import smoothness, tracking, vessel
 from executive.evaluation import paper
 
 
@@ -61,9 +62,9 @@ def test_a_constant_acceleration_ramp_has_zero_jerk_and_snap() -> None:
     rate, a = 100.0, 2.0
     t = _grid(rate, 2.0)
     q = 0.5 * a * t**2
-    assert m.finite_difference(q, rate, 2) == pytest.approx(np.full(t.size - 2, a), rel=1e-9)
-    assert float(m.rms_jerk(q, rate)) == pytest.approx(0.0, abs=1e-6)
-    profile = m.successive_difference_profile(q, rate)
+    assert smoothness.finite_difference(q, rate, 2) == pytest.approx(np.full(t.size - 2, a), rel=1e-9)
+    assert float(smoothness.rms_jerk(q, rate)) == pytest.approx(0.0, abs=1e-6)
+    profile = smoothness.successive_difference_profile(q, rate)
     assert float(profile["acceleration_profile_rad_s2"]) == pytest.approx(0.0, abs=1e-6)
     assert float(profile["jerk_profile_rad_s3"]) == pytest.approx(0.0, abs=1e-6)
     assert float(profile["snap_profile_rad_s4"]) == pytest.approx(0.0, abs=1e-6)
@@ -74,9 +75,9 @@ def test_a_constant_acceleration_ramp_has_zero_jerk_and_snap() -> None:
 def test_a_steps_maximum_successive_difference_is_its_height() -> None:
     """A step of height h changes by h between exactly one pair of samples, by 0 elsewhere."""
     x = np.where(np.arange(50) < 20, 0.3, 0.3 - 0.7)
-    assert float(m.max_successive_difference(x)) == pytest.approx(0.7, rel=1e-12)
+    assert float(smoothness.max_successive_difference(x)) == pytest.approx(0.7, rel=1e-12)
     two = np.column_stack([x, 2.0 * x])
-    assert m.max_successive_difference(two) == pytest.approx([0.7, 1.4], rel=1e-12)
+    assert smoothness.max_successive_difference(two) == pytest.approx([0.7, 1.4], rel=1e-12)
 
 
 def test_the_papers_velocity_continuity_scales_with_the_sample_period() -> None:
@@ -84,7 +85,7 @@ def test_the_papers_velocity_continuity_scales_with_the_sample_period() -> None:
     slow, fast = 250.0, 1000.0
     vc = []
     for rate in (slow, fast):
-        profile = m.successive_difference_profile(_min_jerk(_grid(rate, 3.0), 0.5, 2.0, 1.0), rate)
+        profile = smoothness.successive_difference_profile(_min_jerk(_grid(rate, 3.0), 0.5, 2.0, 1.0), rate)
         vc.append(float(profile["velocity_continuity_rad_s"]))
     max_acc = 1.0 * 10 / math.sqrt(3) / 2.0**2  # min-jerk peak acceleration D·10/√3/T²
     assert vc[0] == pytest.approx(max_acc / slow, rel=0.02)
@@ -98,7 +99,7 @@ def test_a_sinusoids_rms_jerk_matches_its_closed_form() -> None:
     """d³/dt³ (A sin ωt) = −Aω³ cos ωt, whose RMS over whole periods is Aω³/√2."""
     rate, amplitude, omega = 1000.0, 0.4, 2 * math.pi * 1.5
     t = _grid(rate, 4.0)
-    value = float(m.rms_jerk(amplitude * np.sin(omega * t), rate))
+    value = float(smoothness.rms_jerk(amplitude * np.sin(omega * t), rate))
     assert value == pytest.approx(amplitude * omega**3 / math.sqrt(2), rel=5e-3)
 
 
@@ -107,8 +108,8 @@ def test_rms_jerk_ldlj_and_sparc_agree_at_1_khz_and_250_hz() -> None:
     results = []
     for rate in (1000.0, 250.0):
         q = _min_jerk(_grid(rate, 3.0), 0.5, 2.0, 1.0)
-        speed = m.speed_profile(q, rate)
-        results.append((float(m.rms_jerk(q, rate)), m.ldlj(speed, rate), m.sparc(speed, rate)))
+        speed = smoothness.speed_profile(q, rate)
+        results.append((float(smoothness.rms_jerk(q, rate)), smoothness.ldlj(speed, rate), smoothness.sparc(speed, rate)))
     (j_fast, l_fast, s_fast), (j_slow, l_slow, s_slow) = results
     assert j_slow == pytest.approx(j_fast, rel=0.03)
     assert l_slow == pytest.approx(l_fast, rel=0.03)
@@ -122,7 +123,7 @@ def test_a_minimum_jerk_reach_has_the_closed_form_ldlj() -> None:
     rate, duration, distance = 1000.0, 1.2, 0.5
     s = _grid(rate, duration) / duration
     speed = distance / duration * 30 * s**2 * (1 - s) ** 2  # the reach's analytic speed
-    assert m.ldlj(speed, rate) == pytest.approx(-math.log(720 / 1.875**2), abs=1e-3)
+    assert smoothness.ldlj(speed, rate) == pytest.approx(-math.log(720 / 1.875**2), abs=1e-3)
 
 
 def test_sparc_is_lower_for_a_reach_with_tremor() -> None:
@@ -130,19 +131,19 @@ def test_sparc_is_lower_for_a_reach_with_tremor() -> None:
     rate = 500.0
     t = _grid(rate, 2.0)
     reach = _min_jerk(t, 0.0, 2.0, 1.0)
-    speed_smooth = m.speed_profile(reach, rate)
-    speed_tremor = m.speed_profile(reach + 0.01 * np.sin(2 * math.pi * 4.0 * t), rate)
-    assert m.sparc(speed_tremor, rate) < m.sparc(speed_smooth, rate) - 0.5
-    assert m.ldlj(speed_tremor, rate) < m.ldlj(speed_smooth, rate)
+    speed_smooth = smoothness.speed_profile(reach, rate)
+    speed_tremor = smoothness.speed_profile(reach + 0.01 * np.sin(2 * math.pi * 4.0 * t), rate)
+    assert smoothness.sparc(speed_tremor, rate) < smoothness.sparc(speed_smooth, rate) - 0.5
+    assert smoothness.ldlj(speed_tremor, rate) < smoothness.ldlj(speed_smooth, rate)
 
 
 def test_sparc_ignores_ripple_above_its_10_hz_cutoff() -> None:
     """Only the spectrum below 10 Hz enters the arc, so a 25 Hz ripple leaves SPARC unchanged."""
     rate = 500.0
     t = _grid(rate, 2.0)
-    speed = m.speed_profile(_min_jerk(t, 0.0, 2.0, 1.0), rate)
+    speed = smoothness.speed_profile(_min_jerk(t, 0.0, 2.0, 1.0), rate)
     rippled = np.abs(speed + 0.2 * speed.max() * np.sin(2 * math.pi * 25.0 * t))
-    assert m.sparc(rippled, rate) == pytest.approx(m.sparc(speed, rate), abs=0.01)
+    assert smoothness.sparc(rippled, rate) == pytest.approx(smoothness.sparc(speed, rate), abs=0.01)
 
 
 # --- tracking -------------------------------------------------------------------------------
@@ -152,10 +153,10 @@ def test_rmse_of_a_constant_offset_equals_the_offset() -> None:
     """√(mean c²) = |c| for every sample equal to c."""
     offsets = np.array([1e-3, -2e-3, 0.0, 5e-4, 0.1, -0.3])
     e = np.broadcast_to(offsets, (40, 6))
-    assert m.rmse(e) == pytest.approx(np.abs(offsets), rel=1e-12)
+    assert tracking.rmse(e) == pytest.approx(np.abs(offsets), rel=1e-12)
     # Unlike the mean |e|, the RMS of a sinusoid of amplitude A over whole periods is A/√2.
     t = _grid(1000.0, 1.0)[:-1]
-    assert float(m.rmse(0.2 * np.sin(2 * math.pi * 3.0 * t))) == pytest.approx(0.2 / math.sqrt(2))
+    assert float(tracking.rmse(0.2 * np.sin(2 * math.pi * 3.0 * t))) == pytest.approx(0.2 / math.sqrt(2))
 
 
 def test_steady_state_error_uses_only_the_settling_window() -> None:
@@ -163,20 +164,20 @@ def test_steady_state_error_uses_only_the_settling_window() -> None:
     t = _grid(1000.0, 3.0)
     ref_velocity = np.where(t < 1.0, 0.2, 0.0)  # the reference rests from t = 1 s
     error = np.select([t < 1.0, t < 2.5], [0.1, 0.05], default=0.002)
-    last = float(m.steady_state_error(t, error, ref_velocity, window_s=0.5))
+    last = float(tracking.steady_state_error(t, error, ref_velocity, window_s=0.5))
     assert last == pytest.approx(0.002, rel=1e-12)
     # A window longer than the rest is clipped at the rest time, so the 0.1 never enters.
-    clipped = float(m.steady_state_error(t, error, ref_velocity, window_s=5.0))
+    clipped = float(tracking.steady_state_error(t, error, ref_velocity, window_s=5.0))
     assert clipped == pytest.approx(float(np.mean(error[t >= 1.0])), rel=1e-12)
     # A reference still moving at the end has no steady state.
-    assert math.isnan(float(m.steady_state_error(t, error, np.full_like(t, 0.2))))
+    assert math.isnan(float(tracking.steady_state_error(t, error, np.full_like(t, 0.2))))
 
 
 def test_orientation_error_is_the_rotation_vector_in_the_reference_frame() -> None:
     """R = R_ref·Rx(δ) is a rotation δ about the reference TCP's own x axis, whatever R_ref is."""
     r_ref = _rot_z(0.7) @ _rot_x(-0.4)
     for delta in (1e-7, 0.2, 3.0, -3.0):
-        err = m.orientation_error((r_ref @ _rot_x(delta))[None], r_ref[None])[0]
+        err = tracking.orientation_error((r_ref @ _rot_x(delta))[None], r_ref[None])[0]
         assert err == pytest.approx([delta, 0.0, 0.0], abs=1e-9)
 
 
@@ -187,14 +188,14 @@ def test_the_effort_of_a_constant_torque_is_tau_squared_times_duration() -> None
     """∫ τ² dt = τ²·T and ∫ |τ| dt = |τ|·T when τ does not change."""
     t = _grid(500.0, 2.5)
     tau = np.broadcast_to([3.0, -4.0], (t.size, 2))
-    assert m.effort_squared(t, tau) == pytest.approx([9.0 * 2.5, 16.0 * 2.5], rel=1e-12)
-    assert m.effort_abs(t, tau) == pytest.approx([3.0 * 2.5, 4.0 * 2.5], rel=1e-12)
+    assert tracking.effort_squared(t, tau) == pytest.approx([9.0 * 2.5, 16.0 * 2.5], rel=1e-12)
+    assert tracking.effort_abs(t, tau) == pytest.approx([3.0 * 2.5, 4.0 * 2.5], rel=1e-12)
 
 
 def test_the_saturation_fraction_counts_samples_at_the_limit() -> None:
     """Only samples at ±limit (within the tolerance) are saturated; 3 of 10 here."""
     tau = np.array([0.0, 150.0, -150.0, 149.0, 150.0 - 1e-9, 150.0 - 1e-3, 10.0, 0.0, 0.0, 0.0])
-    assert float(m.saturation_fraction(tau, 150.0)) == pytest.approx(0.3, rel=1e-12)
+    assert float(tracking.saturation_fraction(tau, 150.0)) == pytest.approx(0.3, rel=1e-12)
 
 
 def test_the_chattering_index_measures_energy_above_10_hz_at_any_rate() -> None:
@@ -202,13 +203,13 @@ def test_the_chattering_index_measures_energy_above_10_hz_at_any_rate() -> None:
     for rate in (1000.0, 250.0):
         t = _grid(rate, 2.0)
         # The cutoff is in hertz, not in DFT bins: 8 Hz is motion, 12 Hz is chatter.
-        assert float(m.chattering_index(np.sin(2 * math.pi * 8.0 * t), rate)) < 0.02
-        assert float(m.chattering_index(np.sin(2 * math.pi * 12.0 * t), rate)) > 0.98
+        assert float(tracking.chattering_index(np.sin(2 * math.pi * 8.0 * t), rate)) < 0.02
+        assert float(tracking.chattering_index(np.sin(2 * math.pi * 12.0 * t), rate)) > 0.98
         smooth = np.sin(2 * math.pi * 2.0 * t)
-        assert float(m.chattering_index(smooth, rate)) < 0.01
+        assert float(tracking.chattering_index(smooth, rate)) < 0.01
         mixed = smooth + np.sin(2 * math.pi * 40.0 * t)
-        assert float(m.chattering_index(mixed, rate)) == pytest.approx(0.5, abs=0.02)
-        assert float(m.chatter_rms(mixed, rate)) == pytest.approx(1 / math.sqrt(2), rel=0.03)
+        assert float(tracking.chattering_index(mixed, rate)) == pytest.approx(0.5, abs=0.02)
+        assert float(tracking.chatter_rms(mixed, rate)) == pytest.approx(1 / math.sqrt(2), rel=0.03)
 
 
 # --- vessel ---------------------------------------------------------------------------------
@@ -219,17 +220,17 @@ def test_an_upright_vessel_accelerating_laterally_tilts_its_liquid_by_atan_a_ove
     a = 2.5
     axis = np.array([[0.0, 0.0, 1.0]])
     acc = np.array([[a, 0.0, 0.0]])
-    assert m.peak_liquid_tilt(axis, acc) == pytest.approx(math.atan(a / 9.81), rel=1e-12)
-    assert m.peak_tilt(axis) == pytest.approx(0.0, abs=1e-15)
-    assert m.peak_acceleration(acc) == pytest.approx(a)
+    assert vessel.peak_liquid_tilt(axis, acc) == pytest.approx(math.atan(a / 9.81), rel=1e-12)
+    assert vessel.peak_tilt(axis) == pytest.approx(0.0, abs=1e-15)
+    assert vessel.peak_acceleration(acc) == pytest.approx(a)
 
 
 def test_a_tilted_vessel_at_rest_has_its_liquid_tilted_by_the_vessel_tilt() -> None:
     """At rest g_app = g: the surface stays level, so relative to the vessel leans by the tilt."""
     tilt = math.radians(12.0)
     axis = np.array([[math.sin(tilt), 0.0, math.cos(tilt)]])
-    assert m.peak_tilt(axis) == pytest.approx(tilt, rel=1e-12)
-    assert m.peak_liquid_tilt(axis, np.zeros((1, 3))) == pytest.approx(tilt, rel=1e-12)
+    assert vessel.peak_tilt(axis) == pytest.approx(tilt, rel=1e-12)
+    assert vessel.peak_liquid_tilt(axis, np.zeros((1, 3))) == pytest.approx(tilt, rel=1e-12)
 
 
 def test_a_vessel_leaned_into_its_acceleration_by_atan_a_over_g_keeps_its_liquid_square() -> None:
@@ -237,9 +238,9 @@ def test_a_vessel_leaned_into_its_acceleration_by_atan_a_over_g_keeps_its_liquid
     a = 3.0
     lean = math.atan(a / 9.81)
     axis = np.array([[math.sin(lean), 0.0, math.cos(lean)]])
-    assert m.peak_liquid_tilt(axis, np.array([[a, 0.0, 0.0]])) == pytest.approx(0.0, abs=1e-12)
+    assert vessel.peak_liquid_tilt(axis, np.array([[a, 0.0, 0.0]])) == pytest.approx(0.0, abs=1e-12)
     # Braking instead (a pointing away from the lean) doubles the relative tilt.
-    braking = m.peak_liquid_tilt(axis, np.array([[-a, 0.0, 0.0]]))
+    braking = vessel.peak_liquid_tilt(axis, np.array([[-a, 0.0, 0.0]]))
     assert braking == pytest.approx(2 * lean, rel=1e-12)
 
 

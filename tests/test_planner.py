@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 
-from executive.model import ArmModel
-from executive.motion import CollisionChecker, Planner, PlanningConfig, solve_ik, pose
-from executive.scene import build_scene
-from executive.spec import SceneSpec, load_yaml, validate
+from executive.sim.model import ArmModel
+from executive.motion import CollisionChecker, Planner, solve_ik, pose
+from executive.task.motion import PlanningConfig
+from executive.sim.scene import build_scene
+from executive.task.loader import load_yaml, validate
+from executive.task.scene import SceneSpec
 
 R_HANDLE = np.column_stack([[0, 0, 1], [0, -1, 0], [1, 0, 0]]).astype(float)  # fingers close vertically
 

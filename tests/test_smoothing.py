@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 
-from executive.model import ArmModel
-from executive.motion import CollisionChecker, Planner, SmoothingConfig, pose, smooth, solve_ik
-from executive.scene import build_scene
-from executive.spec import SceneSpec, load_yaml, validate
+from executive.sim.model import ArmModel
+from executive.motion import CollisionChecker, Planner, pose, smooth, solve_ik
+from executive.task.motion import SmoothingConfig
+from executive.sim.scene import build_scene
+from executive.task.loader import load_yaml, validate
+from executive.task.scene import SceneSpec
 
 CFG = SmoothingConfig()
 

@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 
-from executive.model import ArmModel
+from executive.sim.model import ArmModel
 from executive.motion import Attached, CollisionChecker, Planner, solve_ik
-from executive.poses import GraspGeometry
-from executive.scene import build_scene
-from executive.spec import SceneSpec, load_yaml, validate
+from executive.motion.poses import GraspGeometry
+from executive.sim.scene import build_scene
+from executive.task.loader import load_yaml, validate
+from executive.task.scene import SceneSpec
 
 HELD_FINGER_OPENING = 0.020  # m per finger: pad faces (15 mm + q) on the 35 mm radius
 

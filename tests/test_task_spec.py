@@ -12,7 +12,7 @@ import yaml
 
 import run_task
 from executive.errors import SpecError
-from executive.task import STEP_NAMES, load_task
+from executive.task.spec import STEP_NAMES, load_task
 
 from conftest import DEFAULT_TASK, ROOT
 
@@ -22,13 +22,13 @@ TASKS = sorted((ROOT / "tasks").glob("*.yaml"))
 @pytest.mark.parametrize("path", TASKS, ids=[p.name for p in TASKS])
 def test_every_shipped_task_file_loads_and_validates(path: Path):
     """A task file in tasks/ is documentation users copy from: it must be valid as shipped."""
-    task, digest = load_task(path)
-    assert [s.name for s in task.steps] and len(digest) == 64
+    task = load_task(path)
+    assert [s.name for s in task.steps] and len(task.sha256) == 64 and task.source == str(path)
 
 
 def test_the_default_task_is_the_papers_loop_in_order():
     """The paper's experimental loop: open the window → grasp → holder → return → close."""
-    task, _ = load_task(DEFAULT_TASK)
+    task = load_task(DEFAULT_TASK)
     assert tuple(s.name for s in task.steps) == STEP_NAMES
 
 
@@ -74,7 +74,7 @@ MALFORMED = [
     ("unknown_step_name", _set("steps", ["open_window", "fly_away"]), "steps[1]"),
     ("duplicate_step", _set("steps", ["open_window", "open_window"]), "steps: each step may appear once"),
     ("unknown_controller", _set("controller.name", "lqr"), "controller.name"),
-    ("unknown_gain", _set("controller.gains", {"P4": 1.0}), "controller.gains.P4: unknown gain"),
+    ("unknown_gain", _set("controller.gains", {"P4": 1.0}), "controller.gains.P4: unknown key, expected one of: P1, P2, P3"),
     ("grip_force_out_of_range", _set("scene.gripper.grip_force", 500.0), "scene.gripper.grip_force: must be ≤ 185"),
     ("negative_time_step", _set("sim.time_step", -0.001), "sim.time_step: must be > 0"),
     ("home_too_short", _set("scene.robot.home", [0.0, 0.0, 0.0]), "scene.robot.home"),

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from executive.model import ArmModel, Payload
-from executive.scene import vessel_inertia
-from executive.world import World
+from executive.sim.model import ArmModel, Payload
+from executive.sim.scene import vessel_inertia
+from executive.sim.world import World
 
 from conftest import scene_spec, sim_spec
 

@@ -1,4 +1,4 @@
-"""Joint-torque controllers and their registry.
+"""Joint-torque controllers, their registry, the one closed control loop, and PSO tuning.
 
 The registry is explicit: the names the CLI and the task files use, mapped to classes::
 
@@ -8,6 +8,7 @@ The registry is explicit: the names the CLI and the task files use, mapped to cl
 
 Build one with :func:`make` (gains as a mapping, a gains model, or ``None`` for defaults)
 or :func:`from_spec`; :func:`~executive.control.base.check_controller` checks any of them.
+The registry's names are exactly the task schema's (:data:`executive.task.control.CONTROLLER_NAMES`).
 """
 
 from __future__ import annotations
@@ -17,16 +18,18 @@ from types import MappingProxyType
 from typing import Any
 
 from executive.control.base import ConformanceError, Controller, check_controller
-from executive.control.config import ControllerSpec, PIDGains, SMCGains
 from executive.control.pid import PID
 from executive.control.smc import MBSMC, NMBSMC
-from executive.model import ArmModel
-from executive.spec import Frozen
+from executive.sim.model import ArmModel
+from executive.task.control import CONTROLLER_NAMES, ControllerSpec
+from executive.task.types import Frozen
 
 __all__ = ["REGISTRY", "make", "from_spec", "Controller", "MBSMC", "NMBSMC", "PID", "check_controller",
-           "ConformanceError", "ControllerSpec", "SMCGains", "PIDGains"]
+           "ConformanceError"]
 
 REGISTRY: Mapping[str, type[Controller]] = MappingProxyType({"mbsmc": MBSMC, "nmbsmc": NMBSMC, "pid": PID})
+if tuple(REGISTRY) != CONTROLLER_NAMES:  # pragma: no cover - a definition fault, caught at import
+    raise ImportError(f"controller registry {tuple(REGISTRY)} differs from the task schema's {CONTROLLER_NAMES}")
 
 
 def make(name: str, gains: Mapping[str, Any] | Frozen | None = None, model: ArmModel | None = None,

@@ -21,9 +21,9 @@ from typing import ClassVar
 import numpy as np
 
 from executive.errors import ExecutiveError
-from executive.model import ArmModel
-from executive.spec import Frozen
-from executive.world import TORQUE_LIMITS
+from executive.robot import TORQUE_LIMITS
+from executive.sim.model import ArmModel
+from executive.task.types import Frozen
 
 __all__ = ["Controller", "ConformanceError", "check_controller", "per_joint"]
 
@@ -62,7 +62,7 @@ class Controller(ABC):
     Gains: ClassVar[type[Frozen]]
     needs_model: ClassVar[bool] = False
 
-    def __init__(self, gains: Frozen, model: ArmModel | None = None, *, limits: np.ndarray = TORQUE_LIMITS) -> None:
+    def __init__(self, gains: Frozen, model: ArmModel | None = None, *, limits: tuple[float, ...] = TORQUE_LIMITS) -> None:
         if self.needs_model and model is None:
             raise ValueError(f"{self.name} is model based: pass the ArmModel")
         self.gains = gains

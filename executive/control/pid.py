@@ -18,8 +18,8 @@ from typing import ClassVar
 import numpy as np
 
 from executive.control.base import Controller, per_joint
-from executive.control.config import PIDGains
-from executive.model import ArmModel
+from executive.sim.model import ArmModel
+from executive.task.control import PIDGains
 
 __all__ = ["PID"]
 

@@ -55,8 +55,8 @@ import numpy as np
 import pinocchio as pin
 
 from executive.control.base import Controller, per_joint
-from executive.control.config import NMBSMCGains, SMCGains
-from executive.model import ArmModel
+from executive.sim.model import ArmModel
+from executive.task.control import NMBSMCGains, SMCGains
 
 __all__ = ["MBSMC", "NMBSMC"]
 

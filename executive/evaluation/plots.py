@@ -1,6 +1,6 @@
 """Plots of a controller comparison: PNG files, drawn headless with matplotlib's Agg canvas.
 
-Every function takes runs shaped like :class:`executive.runner.RunResult` (``controller``,
+Every function takes runs shaped like :class:`executive.run.result.RunResult` (``controller``,
 ``log`` — the per-cycle arrays ``t, q, qd, q_ref, qd_ref, tau`` — and ``steps`` with their
 sub-states) and writes one PNG, returning its path. Runs with an empty log (a controller
 that could not run) are left out of the curves and kept in the timeline.
@@ -23,7 +23,7 @@ from typing import Any, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from executive.evaluation.metrics import EVAL_RATE_HZ, evaluation_stride, finite_difference
+from executive.evaluation.smoothness import EVAL_RATE_HZ, evaluation_stride, finite_difference
 from executive.outcome import Reason
 
 __all__ = ["joint_profiles", "torques", "tcp_paths", "timeline", "OUTCOME_COLOURS", "CONTROLLER_COLOURS"]
@@ -124,31 +124,24 @@ def torques(runs: Sequence[Any], path: str | Path, *, limits: Sequence[float] | 
     return _save(fig, Path(path))
 
 
-def _tcp(q: np.ndarray, fk: Any, every: int) -> tuple[np.ndarray, np.ndarray]:
-    idx = np.arange(0, q.shape[0], every)
-    return idx, np.array([fk(q[k])[0] for k in idx])
-
-
-def tcp_paths(runs: Sequence[Any], path: str | Path, *, fk: Any = None, every: int = 10) -> Path:
+def tcp_paths(runs: Sequence[Any], path: str | Path, *, every: int = 10) -> Path:
     """The TCP path in 3-D (measured: solid; reference: dashed) and the position error over time.
 
-    Args:
-        fk: ``fk(q) -> (position (3,), rotation (3, 3))``; default the arm model's TCP FK.
-        every: plot every n-th logged sample (the paths are smooth at 1 kHz; this keeps FK cheap).
-    """
-    if fk is None:
-        from executive.model import ArmModel
+    Reads the logs' world-frame TCP positions (``tcp``, ``tcp_ref``, (N, 3), m), which the
+    runner computes by FK at the robot's base pose; runs without them are left out.
 
-        fk = ArmModel().fk
-    runs = [r for r in runs if _has_log(r)]
+    Args:
+        every: plot every n-th logged sample (the paths are smooth at 1 kHz).
+    """
+    runs = [r for r in runs if _has_log(r) and "tcp" in r.log]
     fig = Figure(figsize=(13, 6), layout="constrained")
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
     axe = fig.add_subplot(1, 2, 2)
     for k, run in enumerate(runs):
         c = _colour(run.controller, k)
         t = np.asarray(run.log["t"], dtype=float)
-        idx, p = _tcp(np.asarray(run.log["q"], dtype=float), fk, every)
-        _, pr = _tcp(np.asarray(run.log["q_ref"], dtype=float), fk, every)
+        idx = np.arange(0, t.size, every)
+        p, pr = np.asarray(run.log["tcp"], dtype=float)[idx], np.asarray(run.log["tcp_ref"], dtype=float)[idx]
         name = run.controller.upper()
         ax3.plot(pr[:, 0], pr[:, 1], pr[:, 2], color=c, lw=1.0, ls="--", alpha=0.7, label=f"{name} reference")
         ax3.plot(p[:, 0], p[:, 1], p[:, 2], color=c, lw=1.2, label=f"{name} measured")

@@ -1,8 +1,8 @@
 """The planner's collision model: Pinocchio geometry + coal, built from the scene's URDFs.
 
 Never the physics client (a query there would disturb the simulation). The robot's
-collision shapes come from :data:`executive.scene.ROBOT_URDF` (fingers locked at an
-opening), the scene's from the URDFs :func:`executive.scene.build_scene` generated, placed
+collision shapes come from :data:`executive.robot.ROBOT_URDF` (fingers locked at an
+opening), the scene's from the URDFs :func:`executive.sim.scene.build_scene` generated, placed
 at their world poses, with the station's ``sash`` link raised by the given opening. A held
 vessel is a cylinder fixed in the TCP frame.
 
@@ -26,13 +26,14 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from executive.model import FINGER_OPEN, finger_lock, full_model, place_root
-from executive.scene import ROBOT_URDF, SceneLayout, rotz
+from executive.robot import FINGER_LINKS, FINGER_OPEN, ROBOT_URDF, TCP_FRAME
+from executive.sim.model import finger_lock, full_model, place_root
+from executive.sim.scene import SceneLayout, rotz
 
 __all__ = ["Attached", "CollisionChecker", "FINGERS", "HANDLE_GRIP", "VESSEL_HELD"]
 
 #: Robot links whose contact with a gripped object is intended.
-FINGERS = ("hande_left_finger", "hande_right_finger")
+FINGERS = FINGER_LINKS
 #: Allowed pairs while the handle bar is between the fingers (robot link prefix, scene prefix).
 HANDLE_GRIP: frozenset[tuple[str, str]] = frozenset((f, "station.sash") for f in FINGERS)
 #: Allowed pairs while the vessel is held: the pads squeeze the glass by design. The palm is not
@@ -109,7 +110,7 @@ class CollisionChecker:
         geom_full = pin.buildGeomFromUrdf(full, str(ROBOT_URDF), pin.GeometryType.COLLISION)
         model, gm = pin.buildReducedModel(full, geom_full, *finger_lock(full, finger_opening))
         rb = layout.bodies["robot"]
-        X = place_root(model, rb.xyz, rb.yaw)  # the same base placement as executive.model.ArmModel
+        X = place_root(model, rb.xyz, rb.yaw)  # the same base placement as executive.sim.model.ArmModel
         geom = pin.GeometryModel()
         robot_ids: list[int] = []
         for go in gm.geometryObjects:
@@ -141,7 +142,7 @@ class CollisionChecker:
                 nm = f"{name}.{link}#{k}"
                 scene_ids.append(geom.addGeometryObject(pin.GeometryObject(nm, 0, 0, X_WB * gd.oMg[k], go.geometry)))
         if attached is not None:
-            tcp = model.getFrameId("hande_tcp")
+            tcp = model.getFrameId(TCP_FRAME)
             f = model.frames[tcp]
             X_TC = pin.SE3(attached.X_TB) * pin.SE3(np.eye(3), np.array([0.0, 0.0, attached.height / 2]))
             held = pin.GeometryObject("held", f.parentJoint, tcp, f.placement * X_TC,
@@ -186,7 +187,7 @@ class CollisionChecker:
         # SSaP tree manager: fastest here and identical to the exhaustive pair loop (tested); the
         # DynamicAABBTreeArray tree variant disagreed with it on ≈ 7 % of random configurations.
         self._bp = pin.TreeBroadPhaseManager_SSaPCollisionManager(model, geom, self.gdata)
-        self._tcp = model.getFrameId("hande_tcp")
+        self._tcp = model.getFrameId(TCP_FRAME)
 
     def _always_touching(self, n_self: int) -> set[int]:
         """Indices of self pairs in contact at every sampled configuration (never informative)."""
@@ -213,6 +214,12 @@ class CollisionChecker:
             if self.gdata.collisionResults[k].isCollision():
                 return f"{self._names[cp.first]} – {self._names[cp.second]}"
         return "unknown pair"  # pragma: no cover - computeCollisions said yes
+
+    def colliding_pairs(self, q: np.ndarray) -> list[tuple[str, str]]:
+        """Every colliding pair at ``q`` as (geometry name, geometry name): usable as ``allowed`` pairs."""
+        pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q, False)
+        return [(self._names[cp.first], self._names[cp.second])
+                for k, cp in enumerate(self.geom.collisionPairs) if self.gdata.collisionResults[k].isCollision()]
 
     def collisions(self, q: np.ndarray) -> list[str]:
         """Every colliding pair at ``q`` (for diagnostics)."""

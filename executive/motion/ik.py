@@ -21,13 +21,14 @@ Failures are outcomes: ``ik_unreachable`` (the smallest remaining distance in th
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 import pinocchio as pin
 
-from executive.model import ArmModel
-from executive.motion.config import IKConfig
 from executive.outcome import Outcome, Reason
+from executive.sim.model import ArmModel
+from executive.task.motion import IKConfig
 
 __all__ = ["solve_ik", "cartesian_path", "pose"]
 
@@ -99,14 +100,17 @@ class _DLS:
         return out
 
 
-_SOLVERS: dict[tuple[int, IKConfig], _DLS] = {}
+#: Scratch solvers per arm model and IK settings. Weakly keyed: a solver lives exactly as long as
+#: its ArmModel (an id()-keyed dict kept every episode's solver and model alive, ≈ 0.7 MB each).
+#: Its Data is overwritten by every solve, so nothing carries over from one episode to the next.
+_SOLVERS: "weakref.WeakKeyDictionary[ArmModel, dict[IKConfig, _DLS]]" = weakref.WeakKeyDictionary()
 
 
 def _solver(arm: ArmModel, cfg: IKConfig) -> _DLS:
-    key = (id(arm), cfg)
-    s = _SOLVERS.get(key)
+    per_arm = _SOLVERS.setdefault(arm, {})
+    s = per_arm.get(cfg)
     if s is None or s.m is not arm.model:
-        s = _SOLVERS[key] = _DLS(arm, cfg)
+        s = per_arm[cfg] = _DLS(arm, cfg)
     return s
 
 

@@ -19,10 +19,10 @@ import math
 
 import numpy as np
 import pinocchio as pin
-from ruckig import InputParameter, Result, Ruckig, Trajectory as RuckigTrajectory
-
-from executive.model import ArmModel
-from executive.motion.smoothing import Trajectory
+from executive.motion.smoothing import profile
+from executive.motion.trajectory import Trajectory
+from executive.outcome import Outcome
+from executive.sim.model import ArmModel
 
 __all__ = ["line_trajectory"]
 
@@ -30,7 +30,8 @@ ROTATION_AS_TRAVEL = 0.2  #: m of travel counted per rad of TCP rotation when a 
 
 
 def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, speed: float, acceleration: float,
-                    jerk: float, dt: float, settle: float = 0.0, knot_spacing: float = 0.004) -> Trajectory:
+                    jerk: float, dt: float, settle: float = 0.0,
+                    knot_spacing: float = 0.004) -> tuple[Outcome, Trajectory | None]:
     """Time a validated straight-line joint path.
 
     Args:
@@ -41,6 +42,9 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
         dt: control period (s).
         settle: rest at the end (s).
         knot_spacing: distance between exact IK knots (m).
+
+    Returns:
+        ``(ok, trajectory)``, or ``(trajectory_invalid, None)`` when the profile cannot be timed.
     """
     P = np.asarray(path, float)
     p0, R0 = arm.fk(P[0])
@@ -63,12 +67,9 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
         J = arm.tcp_jacobian(q)
         D[i] = np.linalg.solve(J, V)
     # --- s(t)
-    inp = InputParameter(1)
-    inp.current_position, inp.target_position = [0.0], [length]
-    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [speed], [acceleration], [jerk]
-    prof = RuckigTrajectory(1)
-    if Ruckig(1).calculate(inp, prof) not in (Result.Working, Result.Finished):  # pragma: no cover
-        raise ValueError("ruckig could not time a straight line")
+    out, prof = profile([0.0], [0.0], [length], [0.0], v_max=[speed], a_max=[acceleration], j_max=[jerk])
+    if prof is None:
+        return Outcome.fail(out.reason, f"straight line of {length * 1e3:.0f} mm: {out.detail}"), None
     n = int(math.ceil(prof.duration / dt)) + 1 + int(round(settle / dt))
     t = np.arange(n) * dt
     sv = np.empty((n, 3))
@@ -92,8 +93,7 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
     qd = dq * sd[:, None]
     qdd = ddq * (sd * sd)[:, None] + dq * sdd[:, None]
     qs[-1], qd[-1], qdd[-1] = Q[-1], 0.0, 0.0
-    jerk_ = np.vstack([np.zeros((1, 6)), np.diff(qdd, axis=0) / dt])
-    return Trajectory(t, qs, qd, qdd, jerk_)
+    return Outcome.ok(), Trajectory(dt, qs, qd, qdd)
 
 
 def _refine(arm: ArmModel, q: np.ndarray, target: pin.SE3, iters: int = 8, tol: float = 1e-10) -> np.ndarray:

@@ -20,8 +20,10 @@ coupling to the scene.
 * The straight edge start → goal is tried first: when valid it is the optimum RRT*
   converges to (``metrics["straight_edge"]``).
 * Budget: RRT* runs until its first exact solution or ``max_iterations``, then refines
-  for ``refine_iterations`` more; ``time_limit`` is only a safety ceiling. Iterations, not
-  the clock, end a normal run, so a seeded run is reproducible on any machine. OMPL's
+  for ``refine_iterations`` more. Iterations, not the clock, end a run, so a seeded run is
+  reproducible on any machine and under any load. ``time_limit`` is only a safety net
+  against a pathological query: reaching it, at any stage, is reported as ``no_plan`` with
+  the figures — never as a plan that depends on how busy the machine was. OMPL's
   RRT* only publishes its solution to the problem definition when ``solve`` returns, so
   the first solution is detected by its ``bestCost()`` becoming finite.
 * Seeding, per plan: OMPL draws every RNG's seed (the sampler's, RRT*'s goal-bias coin,
@@ -49,8 +51,8 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from executive.motion.collision import CollisionChecker
-from executive.motion.config import PlanningConfig
 from executive.outcome import Outcome, Reason
+from executive.task.motion import PlanningConfig
 
 __all__ = ["Planner", "path_length"]
 
@@ -141,6 +143,12 @@ class Planner:
         hit = self.checker.first_collision(q)
         return f"in collision: {hit}" if hit else None
 
+    def _out_of_time(self, t0: float, iterations: int, checks: int) -> tuple[Outcome, None]:
+        dt = time.perf_counter() - t0
+        return Outcome.fail(Reason.NO_PLAN, f"planning stopped by its wall-clock safety limit of "
+                            f"{self.cfg.time_limit:.1f} s after {iterations} iterations ({dt:.2f} s)",
+                            plan_time_s=dt, iterations=iterations, checks=checks), None
+
     def sampling_box(self, qs: np.ndarray, qg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) (rad, (6,)) of the box RRT* samples in: start and goal's box grown by
         ``sample_margin``, within ``joint_bounds`` (widened to hold start and goal)."""
@@ -224,6 +232,8 @@ class Planner:
         t_rrt_first = time.perf_counter() - t_rrt
         iters_first = rrt.numIterations()
         exact = status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+        if time.perf_counter() > deadline:
+            return self._out_of_time(t0, rrt.numIterations(), mv.checks)
         if not exact:
             kind = status.getStatus().name.lower()
             return Outcome.fail(Reason.NO_PLAN, f"no exact solution in {iters_first} iterations / {t_first:.2f} s "
@@ -236,6 +246,8 @@ class Planner:
                 return rrt.numIterations() >= n_ref or time.perf_counter() > deadline
 
             status = rrt.solve(ob.PlannerTerminationCondition(stop_refine))
+            if time.perf_counter() > deadline:
+                return self._out_of_time(t0, rrt.numIterations(), mv.checks)
             if status.getStatus() != ob.PlannerStatus.EXACT_SOLUTION:  # pragma: no cover - RRT* keeps its best
                 return Outcome.fail(Reason.NO_PLAN, "refinement lost the exact solution",
                                     plan_time_s=time.perf_counter() - t0), None

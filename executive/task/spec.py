@@ -8,22 +8,25 @@ a key that is not in the schema is an error, never ignored.
 
 from __future__ import annotations
 
+import hashlib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal, Self
 
-from pydantic import Field, model_validator
+from pydantic import Field, PrivateAttr, model_validator
 
-from executive.control.config import ControllerSpec, PlantSpec
 from executive.errors import SpecError
-from executive.motion.config import PlanningConfig, SmoothingConfig
-from executive.spec import Frozen, SceneSpec, SimSpec, load_yaml, validate
+from executive.task.control import MBSMCSpec, ControllerSpec, PlantSpec, controller_spec
+from executive.task.loader import load_yaml, validate
+from executive.task.motion import CartesianSpec, PlanningConfig, SmoothingConfig
+from executive.task.scene import SceneSpec, SimSpec
+from executive.task.types import Frozen, PosFloat
 
-__all__ = ["STEP_NAMES", "PolicySpec", "StepSpec", "CartesianSpec", "SafetySpec", "TaskSpec", "load_task"]
+__all__ = ["STEP_NAMES", "StepName", "PolicySpec", "StepSpec", "SafetySpec", "TaskSpec", "load_task"]
 
-#: The steps an executive knows, in the paper's loop order.
-STEP_NAMES = ("open_window", "grasp_vessel", "place_in_holder", "return_vessel", "close_window")
-StepName = Literal["open_window", "grasp_vessel", "place_in_holder", "return_vessel", "close_window"]
-PosFloat = Annotated[float, Field(gt=0)]
+#: The steps an executive knows, in the paper's loop order: the one list of step names.
+STEP_NAMES: tuple[str, ...] = ("open_window", "grasp_vessel", "place_in_holder", "return_vessel", "close_window")
+StepName = Literal[STEP_NAMES]  # type: ignore[valid-type]  # a Literal of the tuple's strings
 
 
 class PolicySpec(Frozen):
@@ -66,24 +69,6 @@ class StepSpec(Frozen):
         return {"name": v} if isinstance(v, str) else v
 
 
-class CartesianSpec(Frozen):
-    """Straight-line TCP motions (approach, retreat, lifting the sash, lowering into the holder).
-
-    Each runs on a jerk-limited profile along the line. Defaults are gentle: a filled
-    glass vessel and a sash handle are moved at 5 cm/s.
-    """
-
-    speed: PosFloat = 0.05  #: m/s
-    acceleration: PosFloat = 0.25  #: m/s²
-    jerk: PosFloat = 2.5  #: m/s³
-    window_opening: PosFloat = 0.25  #: how far the sash is raised (m)
-    carry_speed: PosFloat = 0.15  #: m/s while carrying the open vessel between the station and the holder
-    carry_acceleration: PosFloat = 0.5  #: m/s²: a free liquid surface tilts atan(0.5 / 9.81) ≈ 2.9°
-    carry_jerk: PosFloat = 2.5  #: m/s³
-    carry_clearance: PosFloat = 0.10  #: rise over a midpoint when the direct carry line is blocked (m)
-    settle: PosFloat = 0.3  #: rest at the end of every line before the next action (s)
-
-
 class SafetySpec(Frozen):
     """Limits the monitors check every control cycle while a step runs.
 
@@ -119,7 +104,7 @@ class TaskSpec(Frozen):
     seed: Annotated[int, Field(ge=0)] = 0
     sim: SimSpec = SimSpec()
     scene: SceneSpec
-    controller: ControllerSpec = ControllerSpec()
+    controller: ControllerSpec = MBSMCSpec()
     planning: PlanningConfig = PlanningConfig()
     smoothing: SmoothingConfig = SmoothingConfig()
     cartesian: CartesianSpec = CartesianSpec()
@@ -146,12 +131,66 @@ class TaskSpec(Frozen):
             )
         return self
 
+    _source: str = PrivateAttr(default="<memory>")
+    _sha256: str = PrivateAttr(default="")
+
     def policy_for(self, step: StepSpec) -> PolicySpec:
+        """The failure policy of ``step``: its own ``on_failure``, else the task's."""
         return step.on_failure or self.failure_policy
 
+    @property
+    def source(self) -> str:
+        """The file this task was loaded from (``<memory>`` for one built in code)."""
+        return self._source
 
-def load_task(path: str | Path) -> tuple[TaskSpec, str]:
-    """Read and validate a task file. Returns ``(spec, sha256 of the file)``.
+    @property
+    def sha256(self) -> str:
+        """SHA-256 of the file's bytes as loaded, or of the canonical JSON of a task built in code."""
+        return self._sha256 or hashlib.sha256(self.model_dump_json().encode()).hexdigest()
+
+    def with_controller(self, name: str) -> "TaskSpec":
+        """The same task run by law ``name``: the task's own gains if it names that law, else the law's defaults."""
+        if name == self.controller.name:
+            return self
+        return self._derived(controller=controller_spec(name))
+
+    def with_seed(self, seed: int) -> "TaskSpec":
+        """The same task with another seed (every random stream is spawned from it)."""
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seed: must be an integer ≥ 0, got {seed!r}")
+        return self if seed == self.seed else self._derived(seed=seed)
+
+    def updated(self, changes: Mapping[str, Any]) -> "TaskSpec":
+        """A new task with ``changes`` applied and the whole task validated again.
+
+        Args:
+            changes: ``{key path: value}`` in the task file's terms, e.g.
+                ``{"scene.vessel.xy": [0.9, 0.12], "steps": ["open_window"]}``; a path's parents
+                must exist (sections with defaults count) and values are plain YAML/JSON values.
+
+        Raises:
+            SpecError: a path that is not in the schema, or a value it rejects (with the key path).
+        """
+        doc = self.model_dump(mode="json")
+        for path, value in changes.items():
+            node, keys = doc, path.split(".")
+            for k in keys[:-1]:
+                if not isinstance(node.get(k), dict):
+                    raise SpecError(self.source, path, f"no section {k!r} to change")
+                node = node[k]
+            node[keys[-1]] = value
+        out = validate(TaskSpec, doc, self.source)
+        out._source = self._source
+        return out
+
+    def _derived(self, **update: Any) -> "TaskSpec":
+        out = self.model_copy(update=update)
+        out._sha256 = ""  # no longer the file's bytes
+        return out
+
+
+def load_task(path: str | Path) -> TaskSpec:
+    """Read and validate a task file; the spec remembers its :attr:`~TaskSpec.source` and :attr:`~TaskSpec.sha256`.
 
     Raises:
         SpecError: one line, naming the file and the key path.
@@ -159,4 +198,6 @@ def load_task(path: str | Path) -> tuple[TaskSpec, str]:
     doc, digest = load_yaml(path)
     if not isinstance(doc, dict):
         raise SpecError(str(path), "", f"the top level must be a mapping of sections, got {type(doc).__name__}")
-    return validate(TaskSpec, doc, str(path)), digest
+    task = validate(TaskSpec, doc, str(path))
+    task._source, task._sha256 = str(path), digest
+    return task

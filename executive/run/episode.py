@@ -1,102 +1,110 @@
 """One run of a task: the simulated cell, the chosen controller, and the primitives steps use.
 
 An :class:`Episode` is the context the state machine's leaves receive. It owns the world,
-the plant mismatch, the controller and its model, the safety monitor and the per-cycle log,
-and offers the motions a step is built from — each returns an
-:class:`~executive.outcome.Outcome`, never raises for an expected failure:
+the plant mismatch, the controller and its model, the safety monitor and the one control
+loop (:class:`~executive.control.loop.ControlLoop`) with its log, and offers the motions a
+step is built from — each returns an :class:`~executive.outcome.Outcome`, never raises for
+an expected failure:
 
 * :meth:`transit` — IK for a goal pose → RRT* in the joint space → Ruckig → track;
 * :meth:`line` — a straight TCP line (approach, retreat, lift, lower) → track;
+* :meth:`carry` — the held, open vessel along upright straight lines → track;
 * :meth:`gripper` — close on / open from an object while the arm holds still;
 * :meth:`hold` — stay at the last reference.
 
 Every control cycle of every motion runs the safety monitors (and the motion's own check,
 such as the handle force while the sash is lifted); a trip ends the motion with its reason.
+
+Randomness: one seed, from which independent streams are spawned
+(:class:`Streams`, ``numpy.random.SeedSequence.spawn``), one per consumer — IK restarts,
+the planner, the encoders' noise — so that changing a planning setting never changes the
+noise sequence, and each consumer stays reproducible on its own.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Callable
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 from executive.control import from_spec
 from executive.control.base import Controller
-from executive.model import ArmModel
-from executive.monitors import Sample, SafetyMonitor
+from executive.control.loop import ControlLoop, Log
 from executive.motion import CollisionChecker, Planner, cartesian_path, smooth, solve_ik
 from executive.motion.collision import Attached
 from executive.motion.linear import line_trajectory
-from executive.motion.smoothing import Trajectory
+from executive.motion.poses import GraspGeometry
+from executive.motion.trajectory import Trajectory
 from executive.outcome import Outcome, Reason
-from executive.plant import Plant
-from executive.poses import GraspGeometry
-from executive.scene import SceneLayout, build_scene
-from executive.task import TaskSpec
-from executive.world import World
+from executive.run.monitors import Sample, SafetyMonitor
+from executive.sim.model import ArmModel
+from executive.sim.plant import Plant
+from executive.sim.scene import SceneLayout, build_scene
+from executive.sim.world import World
+from executive.task.spec import TaskSpec
 
-__all__ = ["Episode", "CycleCheck", "Log"]
+__all__ = ["Episode", "CycleCheck", "Streams"]
 
 #: A motion's own per-cycle check: given the monitor's sample, an outcome ends the motion.
 CycleCheck = Callable[["Episode", Sample], Outcome | None]
 
 
-@dataclass
-class Log:
-    """Per-cycle record of the whole run (lists while running; arrays via :meth:`arrays`)."""
+@dataclass(frozen=True, slots=True)
+class Streams:
+    """Independent random streams spawned from one seed, one per consumer.
 
-    t: list[float] = field(default_factory=list)
-    q: list[np.ndarray] = field(default_factory=list)
-    qd: list[np.ndarray] = field(default_factory=list)
-    q_ref: list[np.ndarray] = field(default_factory=list)
-    qd_ref: list[np.ndarray] = field(default_factory=list)
-    tau: list[np.ndarray] = field(default_factory=list)
-    vessel_axis: list[np.ndarray] = field(default_factory=list)
-    vessel_acc: list[np.ndarray] = field(default_factory=list)
-    glass_force: list[float] = field(default_factory=list)
-    grip_force: list[float] = field(default_factory=list)
+    Attributes:
+        ik: IK restart seeds. planner: OMPL seeds, one per plan. noise: the encoders' noise.
+    """
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        return {k: np.asarray(v, dtype=float) for k, v in self.__dict__.items()}
+    ik: np.random.Generator
+    planner: np.random.Generator
+    noise: np.random.Generator
 
-    def __len__(self) -> int:
-        return len(self.t)
+    @classmethod
+    def from_seed(cls, seed: int) -> "Streams":
+        ik, planner, noise = np.random.SeedSequence(seed).spawn(3)
+        return cls(np.random.default_rng(ik), np.random.default_rng(planner), np.random.default_rng(noise))
+
+
+def _seed(rng: np.random.Generator) -> int:
+    return int(rng.integers(2**31))
 
 
 class Episode:
     """The context of one task run.
 
     Args:
-        task: the validated task.
-        controller_name: overrides the task's controller (the CLI flag).
+        task: the validated task; its controller section says which law runs (see
+            :meth:`~executive.task.spec.TaskSpec.with_controller`).
         gui: open PyBullet's GUI.
         connect_direct: keep DIRECT even with ``gui`` (tests of the GUI code path).
     """
 
-    def __init__(self, task: TaskSpec, *, controller_name: str | None = None, gui: bool = False,
-                 connect_direct: bool = False) -> None:
+    def __init__(self, task: TaskSpec, *, gui: bool = False, connect_direct: bool = False) -> None:
         self.task = task
-        self.rng = np.random.default_rng(task.seed)  # the one generator every random draw comes from
+        self.streams = Streams.from_seed(task.seed)
         self.layout: SceneLayout = build_scene(task.scene)
         self.world = World(self.layout, task.sim, gui=gui, connect_direct=connect_direct)
-        self.plant = Plant(task.plant, self.world, rng=self.rng)
-        self.arm = ArmModel(base_xyz=self.layout.bodies["robot"].xyz, base_yaw=self.layout.bodies["robot"].yaw)
-        spec = task.controller if controller_name is None else task.controller.model_copy(
-            update={"name": controller_name, "gains": {} if controller_name != task.controller.name else task.controller.gains})
-        self.controller_spec = spec
-        self.controller: Controller = from_spec(spec, self.arm)
-        self.kin = ArmModel(base_xyz=self.layout.bodies["robot"].xyz, base_yaw=self.layout.bodies["robot"].yaw)
+        self.plant = Plant(task.plant, self.world, rng=self.streams.noise)
+        base = self.layout.bodies["robot"]
+        self.arm = ArmModel(base_xyz=base.xyz, base_yaw=base.yaw)  #: the controller's model (payload belief)
+        self.kin = ArmModel(base_xyz=base.xyz, base_yaw=base.yaw)  #: kinematics for IK and metrics (never a payload)
+        self.controller_spec = task.controller
+        self.controller: Controller = from_spec(task.controller, self.arm)
         self.geometry = GraspGeometry(self.layout)
         self.monitor = SafetyMonitor(task.safety, self.world, task.sim.gravity)
         self.log = Log()
+        self.loop = ControlLoop(self.plant, self.controller, self.log)
         self.q_hold = np.array(task.scene.robot.home, dtype=float)
         self.vessel_in_hand = False
         self.plan_time = 0.0  #: planning wall time accumulated by the current step (s)
         self.step_deadline = math.inf  #: simulated time the current step must end by (s)
         self.step_name = ""
+        self.peak_handle_force = 0.0  #: largest hand force on the sash handle in the current step (N)
         self._checkers: dict[tuple, CollisionChecker] = {}
         self._carry_failure = Outcome.fail(Reason.NO_PLAN, "no upright carry path")
         self.controller.reset()
@@ -138,7 +146,7 @@ class Episode:
     def reach(self, X_goal: np.ndarray) -> Outcome:
         """Is there a joint solution for ``X_goal`` (kinematics and joint limits; obstacles are the planner's)?"""
         t0 = time.perf_counter()
-        out, _ = solve_ik(self.kin, X_goal, self.q_hold, cfg=self.task.planning.ik, seed=int(self.rng.integers(2**31)))
+        out, _ = solve_ik(self.kin, X_goal, self.q_hold, cfg=self.task.planning.ik, seed=_seed(self.streams.ik))
         self.plan_time += time.perf_counter() - t0
         return out
 
@@ -150,11 +158,11 @@ class Episode:
         t0 = time.perf_counter()
         if q_goal is None:
             out, q_goal = solve_ik(self.kin, X_goal, q0, checker=checker, cfg=self.task.planning.ik,
-                                   seed=int(self.rng.integers(2**31)))
+                                   seed=_seed(self.streams.ik))
             if not out.success:
                 self.plan_time += time.perf_counter() - t0
                 return out
-        planner = Planner(checker, self.task.planning, seed=int(self.rng.integers(2**31)))
+        planner = Planner(checker, self.task.planning, seed=_seed(self.streams.planner))
         out, path = planner.plan(q0, q_goal)
         if not out.success:
             self.plan_time += time.perf_counter() - t0
@@ -178,10 +186,22 @@ class Episode:
         if not out.success:
             self.plan_time += time.perf_counter() - t0
             return out
-        traj = line_trajectory(self.kin, path, X_goal, speed=speed or c.speed, acceleration=c.acceleration,
-                               jerk=c.jerk, dt=self.dt, settle=c.settle)
+        out, traj = line_trajectory(self.kin, path, X_goal, speed=speed or c.speed, acceleration=c.acceleration,
+                                    jerk=c.jerk, dt=self.dt, settle=c.settle)
         self.plan_time += time.perf_counter() - t0
+        if traj is None:
+            return out
         return self.execute(traj, check=check)
+
+    def back_off(self, X_goal: np.ndarray) -> Outcome:
+        """A straight line out of wherever a failed attempt left the arm.
+
+        Collision-checked like any line, except for the pairs the planner's model finds in
+        contact at the start (fingers on the handle, around the vessel, against the glass):
+        the back-off may leave the contacts it starts in, never make a new one.
+        """
+        touching = tuple(self.checker().colliding_pairs(self.q_hold))
+        return self.line(X_goal, allowed=touching)
 
     def carry(self, X_goal: np.ndarray, *, check: CycleCheck | None = None) -> Outcome:
         """Move the held, open vessel to ``X_goal`` keeping it upright all the way.
@@ -217,8 +237,12 @@ class Episode:
                 self.plan_time += time.perf_counter() - t0
                 self._carry_failure = out
                 return None
-            trajs.append(line_trajectory(self.kin, path, X, speed=c.carry_speed, acceleration=c.carry_acceleration,
-                                         jerk=c.carry_jerk, dt=self.dt, settle=0.0))
+            out, traj = line_trajectory(self.kin, path, X, speed=c.carry_speed, acceleration=c.carry_acceleration,
+                                        jerk=c.carry_jerk, dt=self.dt, settle=0.0)
+            if traj is None:
+                self.plan_time += time.perf_counter() - t0
+                return out
+            trajs.append(traj)
             q = path[-1]
         self.plan_time += time.perf_counter() - t0
         for traj in trajs:
@@ -228,12 +252,9 @@ class Episode:
         return self.hold(c.settle, check=check)
 
     def hold(self, seconds: float, *, check: CycleCheck | None = None,
-             until: Callable[["Episode"], bool] | None = None, monitored: bool = True) -> Outcome:
+             until: Callable[[], bool] | None = None, monitored: bool = True) -> Outcome:
         """Stay at the last reference for ``seconds`` (or until ``until`` holds)."""
-        n = max(1, int(round(seconds / self.dt)))
-        q = np.tile(self.q_hold, (n, 1))
-        z = np.zeros((n, 6))
-        return self.execute(Trajectory(np.arange(n) * self.dt, q, z, z.copy(), z.copy()), check=check, until=until,
+        return self.execute(Trajectory.hold(self.q_hold, seconds, self.dt), check=check, until=until,
                             monitored=monitored)
 
     def gripper(self, opening: float, *, check: CycleCheck | None = None, timeout: float = 1.5) -> Outcome:
@@ -241,8 +262,8 @@ class Episode:
         self.world.set_gripper(opening)
         hist: list[float] = []
 
-        def stopped(ep: "Episode") -> bool:
-            d = float(ep.world.finger_state()[0][0])
+        def stopped() -> bool:
+            d = float(self.world.finger_state()[0][0])
             hist.append(d)
             return len(hist) > 60 and abs(hist[-1] - hist[-50]) < 5e-5
 
@@ -252,43 +273,28 @@ class Episode:
         return self.hold(0.15, check=check)  # let the squeeze (or the release) settle
 
     def execute(self, traj: Trajectory, *, check: CycleCheck | None = None,
-                until: Callable[["Episode"], bool] | None = None, monitored: bool = True) -> Outcome:
-        """Track a sampled joint trajectory; every cycle runs the monitors and ``check``.
+                until: Callable[[], bool] | None = None, monitored: bool = True) -> Outcome:
+        """Track a sampled joint trajectory on the one control loop; every cycle runs the monitors and ``check``.
 
         ``monitored=False`` still samples and logs the vessel but lets no limit end the
         motion: the hold after an abort, which must go on whatever tripped.
         """
-        world, plant, ctrl, mon, log = self.world, self.plant, self.controller, self.monitor, self.log
-        q_r, qd_r, qdd_r = traj.q, traj.qd, traj.qdd
-        dt = self.dt
+        world, ctrl, mon, log = self.world, self.controller, self.monitor, self.log
         mon.reset_motion()
-        n = len(q_r)
-        for k in range(n):
-            q, qd = world.arm_state()
+        saturated = ctrl.saturated
+
+        def cycle(q: np.ndarray, q_ref: np.ndarray) -> Outcome | None:
             s = mon.sample()
-            qm, qdm = plant.measure(q, qd)
-            tau = ctrl.torque(qm, qdm, q_r[k], qd_r[k], qdd_r[k], dt)
-            log.t.append(world.time)
-            log.q.append(q)
-            log.qd.append(qd)
-            log.q_ref.append(q_r[k])
-            log.qd_ref.append(qd_r[k])
-            log.tau.append(tau)
-            log.vessel_axis.append(s.axis)
-            log.vessel_acc.append(s.acceleration)
-            log.glass_force.append(s.glass_force)
-            log.grip_force.append(s.grip_force)
-            trip = mon.check(s, q, q_r[k], bool(ctrl.saturated.any()), self.vessel_in_hand) if monitored else None
+            i = log.n - 1  # the row the loop just recorded
+            log.vessel_axis[i], log.vessel_acc[i] = s.axis, s.acceleration
+            log.glass_force[i], log.grip_force[i] = s.glass_force, s.grip_force
+            trip = mon.check(s, q, q_ref, bool(saturated.any()), self.vessel_in_hand) if monitored else None
             if trip is None and check is not None:
                 trip = check(self, s)
             if trip is None and world.time > self.step_deadline:
                 trip = Outcome.fail(Reason.TIMEOUT, f"step {self.step_name} exceeded its time limit at t = {world.time:.2f} s")
-            if trip is not None:
-                self.q_hold = q.copy()  # hold where the arm is, under control
-                return trip
-            plant.actuate(tau)
-            if until is not None and until(self):
-                self.q_hold = q_r[k].copy()
-                return Outcome.ok()
-        self.q_hold = q_r[-1].copy()
-        return Outcome.ok()
+            return trip
+
+        ended = self.loop.run(traj, check=cycle, until=until)
+        self.q_hold = ended.q_hold
+        return ended.outcome

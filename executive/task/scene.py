@@ -1,35 +1,22 @@
-"""Strict task-file loading: YAML → validated, frozen specification objects.
+"""The task file's physical sections: ``sim`` (physics settings) and ``scene`` (the lab cell).
 
-Every task file is read with a YAML loader that knows only YAML 1.2's booleans
-(``true``/``false``): YAML 1.1's ``on/off/yes/no`` stay strings, so ``gripper: off`` can
-never turn silently into ``False``. The document is then validated by pydantic models that
-forbid unknown keys, take no coercions (``strict``) and are frozen. Any error becomes one
-:class:`~executive.errors.SpecError` whose message names the file and the key path::
-
-    tasks/bad.yaml: scene.holder.clearance: must be > 0 m, got -0.002
-
-Units are SI throughout (m, kg, s, N, rad). Sections are added here as the executive grows;
-the schema is documented in ``docs/task_schema.md``.
+Frozen, strict specs (:class:`~executive.task.types.Frozen`); units SI (m, kg, s, N, rad).
+The geometry they describe is built by :mod:`executive.sim.scene`; the layout rules that
+need more than one object are checked in the scene's own validator (and, once loaded, by
+the task's layout check).
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-import re
-from pathlib import Path
-from typing import Annotated, Any, Self
+from typing import Annotated, Self
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
-from executive.errors import SpecError
+from executive.robot import POSITION_LIMITS
+from executive.task.types import Frozen, FrozenMap, NonNegFloat, PosFloat, ReadOnly, Vec2, Vec3
 
 __all__ = [
-    "Frozen",
-    "Vec2",
-    "Vec3",
     "BenchSpec",
     "StationSpec",
     "SashSpec",
@@ -40,21 +27,7 @@ __all__ = [
     "GripperSpec",
     "SimSpec",
     "SceneSpec",
-    "load_yaml",
-    "validate",
 ]
-
-
-class Frozen(BaseModel):
-    """Base of every spec object: strict types, unknown keys rejected, immutable."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
-
-
-PosFloat = Annotated[float, Field(gt=0)]
-NonNegFloat = Annotated[float, Field(ge=0)]
-Vec2 = tuple[float, float]
-Vec3 = tuple[float, float, float]
 
 
 class BenchSpec(Frozen):
@@ -172,8 +145,7 @@ class RobotSpec(Frozen):
 
     @model_validator(mode="after")
     def _home_in_limits(self) -> Self:
-        limits = (2 * math.pi,) * 2 + (math.pi,) + (2 * math.pi,) * 3
-        for i, (v, lim) in enumerate(zip(self.home, limits)):
+        for i, (v, lim) in enumerate(zip(self.home, POSITION_LIMITS)):
             if abs(v) > lim:
                 raise ValueError(f"home[{i}]: must be within ±{lim:.4f} rad, got {v}")
         return self
@@ -207,7 +179,7 @@ class SceneSpec(Frozen):
     station: StationSpec
     vessel: VesselSpec
     holder: HolderSpec
-    obstacles: dict[str, BoxObstacleSpec] = {}
+    obstacles: ReadOnly[dict[str, BoxObstacleSpec]] = FrozenMap()
     robot: RobotSpec
     gripper: GripperSpec = GripperSpec()
 
@@ -230,115 +202,3 @@ class SceneSpec(Frozen):
         return self
 
 
-# ----------------------------------------------------------------------------------------
-# YAML reading
-
-
-class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2 booleans only (``on/off/yes/no`` stay strings); no timestamps."""
-
-
-_StrictLoader.yaml_implicit_resolvers = {
-    k: [(tag, rx) for tag, rx in v if tag not in ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:timestamp")]
-    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.copy().items()
-}
-_StrictLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
-)
-
-
-def _no_duplicate_keys(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    seen: set = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", key_node.start_mark
-            )
-        seen.add(key)
-    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
-
-
-_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _no_duplicate_keys)
-
-
-def load_yaml(path: str | Path) -> tuple[Any, str]:
-    """Read a YAML file strictly. Returns ``(document, sha256 of the bytes)``.
-
-    Raises:
-        SpecError: the file is missing, unreadable, not YAML, or empty.
-    """
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise SpecError(str(p), "", f"cannot read the file ({exc.strerror})") from None
-    try:
-        doc = yaml.load(raw.decode("utf-8"), Loader=_StrictLoader)  # noqa: S506 - strict SafeLoader
-    except UnicodeDecodeError:
-        raise SpecError(str(p), "", "not UTF-8 text") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise SpecError(str(p), "", f"not valid YAML: {problem}{where}") from None
-    if doc is None:
-        raise SpecError(str(p), "", "the file is empty")
-    return doc, hashlib.sha256(raw).hexdigest()
-
-
-def _format_loc(loc: tuple[Any, ...]) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out
-
-
-def _format_error(err: dict[str, Any]) -> tuple[str, str]:
-    """One pydantic error → (key path, human message)."""
-    loc = tuple(p for p in err["loc"] if p not in ("function-after",))
-    kind, msg, value = err["type"], err["msg"], err.get("input")
-    path = _format_loc(loc)
-    if kind == "extra_forbidden":
-        return path, "unknown key"
-    if kind == "missing":
-        return path, "required key is missing"
-    if kind == "greater_than":
-        return path, f"must be > {err['ctx']['gt']}, got {value!r}"
-    if kind == "greater_than_equal":
-        return path, f"must be ≥ {err['ctx']['ge']}, got {value!r}"
-    if kind == "less_than_equal":
-        return path, f"must be ≤ {err['ctx']['le']}, got {value!r}"
-    if kind == "less_than":
-        return path, f"must be < {err['ctx']['lt']}, got {value!r}"
-    if kind == "value_error":
-        # our validators write "key: message" — fold the key into the path
-        text = msg.removeprefix("Value error, ")
-        if ": " in text:
-            sub, text = text.split(": ", 1)
-            path = f"{path}.{sub}" if path else sub
-        return path, text
-    if kind.endswith("_type") or kind in ("tuple_type", "list_type", "dict_type", "model_type"):
-        return path, f"{msg.lower().rstrip('.')}, got {type(value).__name__} {value!r}"
-    return path, f"{msg.rstrip('.')}, got {value!r}"
-
-
-def validate(model: type[Frozen], doc: Any, source: str) -> Frozen:
-    """Validate a parsed document against ``model``; the first error becomes a SpecError.
-
-    Validation runs in pydantic's strict JSON mode: a YAML list fills a tuple, an integer
-    fills a float (``1`` for ``1.0``), and nothing else is coerced (``"1.5"`` is not a float,
-    ``off`` is not a bool).
-    """
-    try:
-        text = json.dumps(doc, allow_nan=True)
-    except (TypeError, ValueError) as exc:
-        raise SpecError(source, "", f"unsupported YAML value ({exc})") from None
-    try:
-        return model.model_validate_json(text, strict=True)
-    except ValidationError as exc:
-        path, message = _format_error(exc.errors()[0])
-        raise SpecError(source, path, message) from None

@@ -1,7 +1,7 @@
 """The lab cell's geometry: URDFs and named frames, derived from the scene spec.
 
 Pure geometry, no simulator: the same URDF files are loaded by the physics world
-(:mod:`executive.world`) and by the planner's collision model (Pinocchio + coal), so the two
+(:mod:`executive.sim.world`) and by the planner's collision model (Pinocchio + coal), so the two
 can never disagree about where a wall is. Frames follow Drake's monogram style: ``X_WS`` is
 the pose of the station frame S in the world W.
 
@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from executive import ASSETS_DIR
 from executive.errors import AssetError
-from executive.spec import SceneSpec
+from executive.robot import ROBOT_URDF
+from executive.task.scene import SceneSpec
 
 __all__ = [
     "ROBOT_URDF",
@@ -35,7 +35,6 @@ __all__ = [
     "vessel_inertia",
 ]
 
-ROBOT_URDF: Path = ASSETS_DIR / "ur5e_hande" / "ur5e_hande_ridgeback.urdf"
 STATION_FLOOR = 0.010  #: station floor plate thickness (m): the vessel stands this far above the bench
 SASH_GAP = 0.003  #: clearance between the sash glass and the front frame (m)
 

@@ -1,8 +1,8 @@
 """The task's steps, each a container of sub-states, and the physical checks that end them.
 
-Every sub-state is a :class:`~executive.machine.Leaf` doing one thing on the
-:class:`~executive.episode.Episode` (plan a transit, follow a line, close the gripper,
-verify). A step is a :class:`~executive.machine.Sequence` of them; the task is a Sequence
+Every sub-state is a :class:`~executive.run.machine.Leaf` doing one thing on the
+:class:`~executive.run.episode.Episode` (plan a transit, follow a line, close the gripper,
+verify). A step is a :class:`~executive.run.machine.Sequence` of them; the task is a Sequence
 of steps. Success is always read off the simulated state — contacts on both pads, where
 the vessel is, how far the sash is open — never assumed from a command having run.
 
@@ -17,17 +17,18 @@ from typing import Callable
 
 import numpy as np
 
-from executive.episode import Episode
-from executive.machine import Abort, Leaf, Retry, Sequence
-from executive.monitors import Sample
 from executive.motion.collision import FINGERS, HANDLE_GRIP
+from executive.motion.poses import VESSEL_LIFT
 from executive.outcome import Outcome, Reason
-from executive.task import STEP_NAMES, PolicySpec, TaskSpec
+from executive.robot import FINGER_OPEN, pad_gap
+from executive.run.episode import Episode
+from executive.run.machine import Abort, Leaf, Retry, Sequence
+from executive.run.monitors import Sample
+from executive.task.spec import STEP_NAMES, PolicySpec, TaskSpec
 
 __all__ = ["build_task", "STEP_BUILDERS"]
 
 VESSEL_NEAR = frozenset((f, "vessel") for f in FINGERS)  # the fingers straddle the free vessel by design
-OPEN = 0.025  #: fingers fully open (m each)
 RETRY_BACK_OFF = 0.08  #: how far the TCP backs out along its approach axis before a retry (m)
 SASH_TOL = 0.005  #: sash position tolerance for "open" / "closed" (m)
 SASH_FOLLOW = 0.015  #: the sash may lag the hand by this much while moved (m)
@@ -114,14 +115,14 @@ def close_on(body: str, link: str | None, min_force: float) -> Callable[[Episode
         d = float(ep.world.finger_state()[0][0])
         if left < min_force or right < min_force:
             return Outcome.fail(Reason.GRASP_MISSED, f"pads on the {link or body}: {left:.1f} N / {right:.1f} N "
-                                f"(< {min_force:.0f} N) with the fingers at {2 * (0.015 + d) * 1e3:.1f} mm",
+                                f"(< {min_force:.0f} N) with the pads {pad_gap(d) * 1e3:.1f} mm apart",
                                 left_n=left, right_n=right)
         return Outcome.ok(f"gripped with {left:.1f} N / {right:.1f} N", left_n=left, right_n=right)
     return fn
 
 
 def release(ep: Episode) -> Outcome:
-    return ep.gripper(OPEN)
+    return ep.gripper(FINGER_OPEN)
 
 
 # ---------------------------------------------------------------------------- sash
@@ -138,7 +139,7 @@ def _sash_follows() -> Callable[[Episode, Sample], Outcome | None]:
         if abs(hand - opening) > SASH_FOLLOW:
             return Outcome.fail(Reason.WINDOW_STUCK, f"sash at {opening * 1e3:.0f} mm lags the hand at {hand * 1e3:.0f} mm "
                                 f"(> {SASH_FOLLOW * 1e3:.0f} mm) at t = {s.t:.2f} s")
-        ep.peak_handle_force = max(getattr(ep, "peak_handle_force", 0.0), abs(f))
+        ep.peak_handle_force = max(ep.peak_handle_force, abs(f))
         return None
     return check
 
@@ -153,7 +154,7 @@ def verify_sash(target: float) -> Callable[[Episode], Outcome]:
             return Outcome.fail(Reason.WINDOW_STUCK, f"sash at {opening * 1e3:.1f} mm, {target * 1e3:.0f} ± "
                                 f"{SASH_TOL * 1e3:.0f} mm required", opening_m=opening)
         return Outcome.ok(f"sash at {opening * 1e3:.1f} mm", opening_m=opening,
-                          peak_handle_force_n=getattr(ep, "peak_handle_force", 0.0))
+                          peak_handle_force_n=ep.peak_handle_force)
     return fn
 
 
@@ -196,13 +197,15 @@ def _grip_vessel(ep: Episode) -> Outcome:
 
 
 def _release_vessel(ep: Episode) -> Outcome:
+    """Open the fingers; the vessel counts as released only once neither pad touches it."""
     out = release(ep)
+    if not out.success:
+        return out  # still held: the monitors, the planner and the model keep carrying it
+    left, right = _pad_forces(ep, "vessel")
+    if left > 0.5 or right > 0.5:
+        return Outcome.fail(Reason.GRASP_MISSED, f"the vessel is still pinched after opening ({left:.1f} N / {right:.1f} N)")
     ep.vessel_in_hand = False
     ep.arm.set_payload(None)
-    if out.success:
-        left, right = _pad_forces(ep, "vessel")
-        if left > 0.5 or right > 0.5:
-            return Outcome.fail(Reason.GRASP_MISSED, f"the vessel is still pinched after opening ({left:.1f} N / {right:.1f} N)")
     return out
 
 
@@ -210,7 +213,7 @@ def verify_lifted(ep: Episode) -> Outcome:
     p = _vessel_bottom(ep)
     left, right = _pad_forces(ep, "vessel")
     rise = p[2] - ep.layout.vessel_home_W[2]
-    if left < 0.5 or right < 0.5 or rise < 0.5 * 0.03:
+    if left < 0.5 or right < 0.5 or rise < 0.5 * VESSEL_LIFT:
         return Outcome.fail(Reason.GRASP_LOST, f"vessel bottom {rise * 1e3:.1f} mm above the floor, pads "
                             f"{left:.1f} N / {right:.1f} N", rise_m=rise)
     return Outcome.ok(f"vessel lifted {rise * 1e3:.1f} mm, pads {left:.1f} N / {right:.1f} N", rise_m=rise)
@@ -297,14 +300,9 @@ def _return_vessel(task: TaskSpec) -> list[Leaf]:
     ]
 
 
-STEP_BUILDERS: dict[str, Callable[[TaskSpec], list[Leaf]]] = {
-    "open_window": _open_window,
-    "grasp_vessel": _grasp_vessel,
-    "place_in_holder": _place_in_holder,
-    "return_vessel": _return_vessel,
-    "close_window": _close_window,
-}
-assert tuple(STEP_BUILDERS) == STEP_NAMES
+#: Each step's sub-states, by the step names of the task schema (:data:`~executive.task.spec.STEP_NAMES`).
+STEP_BUILDERS: dict[str, Callable[[TaskSpec], list[Leaf]]] = dict(
+    zip(STEP_NAMES, (_open_window, _grasp_vessel, _place_in_holder, _return_vessel, _close_window), strict=True))
 
 
 class Step(Sequence[Episode]):
@@ -314,25 +312,34 @@ class Step(Sequence[Episode]):
         super().__init__(name, children, policy=policy)
         self.timeout = timeout
 
-    def on_retry(self, ep: Episode, failure: Outcome, retry: int) -> None:
+    def on_retry(self, ep: Episode, failure: Outcome, retry: int) -> Outcome | None:
         """Before a retry, back off to free space; the step then replans from wherever that leaves the arm.
 
         Unless the fingers hold the vessel they open; then the TCP backs out along its approach
         axis by ``RETRY_BACK_OFF`` (a failed attempt usually ends with the fingers at the handle or
-        around the vessel, where no transit can start).
+        around the vessel, where no transit can start). The back-off is collision-checked: it may
+        leave the contacts it starts in, never make a new one. A failed back-off ends the retry
+        attempt with its outcome.
         """
         if not ep.vessel_in_hand:
-            ep.gripper(OPEN)
+            out = ep.gripper(FINGER_OPEN)
+            if not out.success:
+                return _prefixed(out, "retry back-off, opening the fingers")
         X = np.eye(4)
         p, R = ep.kin.fk(ep.q_hold)
         X[:3, :3], X[:3, 3] = R, p - RETRY_BACK_OFF * R[:, 2]
-        ep.line(X, collision_check=False)
+        out = ep.back_off(X)
+        return None if out.success else _prefixed(out, "retry back-off")
 
     def on_enter(self, ep: Episode) -> None:
         ep.step_name = self.name
         ep.step_deadline = ep.world.time + self.timeout
         ep.plan_time = 0.0
         ep.peak_handle_force = 0.0
+
+
+def _prefixed(out: Outcome, what: str) -> Outcome:
+    return Outcome.fail(out.reason, f"{what}: {out.detail}", **out.metrics)
 
 
 def _policy(p: PolicySpec):

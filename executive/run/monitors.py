@@ -1,7 +1,7 @@
 """Safety monitors: evaluated every control cycle while a step moves the arm.
 
 Each cycle reads the simulated state once (:class:`Sample`) and checks it against the task's
-:class:`~executive.task.SafetySpec`. A trip is an :class:`~executive.outcome.Outcome` with
+:class:`~executive.task.spec.SafetySpec`. A trip is an :class:`~executive.outcome.Outcome` with
 its reason and a one-line detail ("liquid tilt 23.1° > 20.0° at t = 12.31 s"); the step
 that is running ends with it.
 
@@ -26,12 +26,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from executive.outcome import Outcome, Reason
-from executive.task import SafetySpec
-from executive.world import World
+from executive.robot import FINGER_LINKS
+from executive.sim.world import World
+from executive.task.spec import SafetySpec
 
 __all__ = ["Sample", "SafetyMonitor"]
 
-_PADS = ("hande_left_finger", "hande_right_finger")
+_PADS = FINGER_LINKS
 
 
 @dataclass(frozen=True, slots=True)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from executive.motion.ik import pose
-from executive.scene import SASH_GAP, SceneLayout
+from executive.sim.scene import SASH_GAP, SceneLayout
 
 __all__ = ["GraspGeometry", "pose"]
 

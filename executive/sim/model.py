@@ -17,11 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from executive.scene import ROBOT_URDF
+from executive.robot import BASE_FRAME, FINGER_JOINTS, FINGER_OPEN, FLANGE_FRAME, ROBOT_URDF, TCP_FRAME
 
 __all__ = ["Payload", "ArmModel", "full_model", "finger_lock", "place_root"]
-
-FINGER_OPEN = 0.025
 
 
 def full_model() -> pin.Model:
@@ -33,7 +31,7 @@ def finger_lock(full: pin.Model, finger_opening: float) -> tuple[list[int], np.n
     """The finger joints to lock and the configuration that locks them at ``finger_opening`` (m)."""
     q_lock = pin.neutral(full)
     lock = []
-    for name in ("hande_left_finger_joint", "hande_right_finger_joint"):
+    for name in FINGER_JOINTS:
         jid = full.getJointId(name)
         q_lock[full.joints[jid].idx_q] = finger_opening
         lock.append(jid)
@@ -81,9 +79,9 @@ class ArmModel:
                  base_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0), base_yaw: float = 0.0) -> None:
         full = full_model()
         model = pin.buildReducedModel(full, *finger_lock(full, finger_opening))
-        self.tcp_frame = model.getFrameId("hande_tcp")
-        self.tool0_frame = model.getFrameId("tool0")
-        self.base_frame = model.getFrameId("base_link")
+        self.tcp_frame = model.getFrameId(TCP_FRAME)
+        self.tool0_frame = model.getFrameId(FLANGE_FRAME)
+        self.base_frame = model.getFrameId(BASE_FRAME)
         place_root(model, base_xyz, base_yaw)  # the root is fixed to the universe at the base pose
         self.model: pin.Model = model
         self.data: pin.Data = model.createData()
@@ -107,7 +105,7 @@ class ArmModel:
         self.payload = payload
 
     # -------------------------------------------------------------- kinematics
-    def fk(self, q: np.ndarray, frame: str = "hande_tcp") -> tuple[np.ndarray, np.ndarray]:
+    def fk(self, q: np.ndarray, frame: str = TCP_FRAME) -> tuple[np.ndarray, np.ndarray]:
         """World position (3,) and rotation (3, 3) of a frame at ``q`` (rad, (6,))."""
         fid = self.model.getFrameId(frame)
         pin.framesForwardKinematics(self.model, self.data, q)

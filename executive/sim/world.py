@@ -1,6 +1,6 @@
 """The physics world: the only module that imports PyBullet.
 
-Builds the lab cell from a :class:`~executive.scene.SceneLayout`, drives the UR5e's six
+Builds the lab cell from a :class:`~executive.sim.scene.SceneLayout`, drives the UR5e's six
 joints by torque only (PyBullet's default velocity motors disabled, commands saturated at
 the UR5e's joint torque limits), runs the Hand-E as a force-limited position servo, and
 reads back what a real cell's sensors and a careful observer would: joint states, the TCP
@@ -55,37 +55,13 @@ def _import_pybullet():
 pb = _import_pybullet()
 
 from executive.errors import SimulatorError
-from executive.image import write_png
-from executive.scene import SceneLayout
-from executive.spec import SimSpec
+from executive.robot import ARM_JOINTS, FINGER_JOINTS, FINGER_OPEN, TCP_FRAME, TORQUE_LIMITS
+from executive.sim.image import write_png
+from executive.sim.scene import SceneLayout
+from executive.task.scene import SimSpec
 
-__all__ = [
-    "ARM_JOINTS",
-    "FINGER_JOINTS",
-    "TORQUE_LIMITS",
-    "VELOCITY_LIMITS",
-    "POSITION_LIMITS",
-    "Contact",
-    "World",
-]
+__all__ = ["Contact", "World"]
 
-ARM_JOINTS = (
-    "shoulder_pan_joint",
-    "shoulder_lift_joint",
-    "elbow_joint",
-    "wrist_1_joint",
-    "wrist_2_joint",
-    "wrist_3_joint",
-)
-FINGER_JOINTS = ("hande_left_finger_joint", "hande_right_finger_joint")
-#: UR5e joint torque limits (N·m), config/ur5e/joint_limits.yaml.
-TORQUE_LIMITS = np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0])
-#: UR5e joint velocity limits (rad/s).
-VELOCITY_LIMITS = np.full(6, math.pi)
-#: UR5e joint position limits (rad): ±2π, the elbow ±π.
-POSITION_LIMITS = np.array([2 * math.pi, 2 * math.pi, math.pi, 2 * math.pi, 2 * math.pi, 2 * math.pi])
-FINGER_OPEN = 0.025  #: Hand-E finger travel, fully open (m per finger)
-TCP_LINK = "hande_tcp"
 _ORIGIN = (0.0, 0.0, 0.0)
 
 
@@ -108,7 +84,7 @@ class World:
     """The simulated lab cell.
 
     Args:
-        layout: scene geometry from :func:`executive.scene.build_scene`.
+        layout: scene geometry from :func:`executive.sim.scene.build_scene`.
         sim: physics settings (time step, gravity, solver).
         gui: open PyBullet's GUI (needs a display) and pace the simulation to real time.
         connect_direct: keep a DIRECT connection even when ``gui`` is set; exercises the GUI
@@ -163,7 +139,7 @@ class World:
         self._joint_index = {p.getJointInfo(self.robot, j)[1].decode(): j for j in range(p.getNumJoints(self.robot))}
         self.arm = [self._joint_index[n] for n in ARM_JOINTS]
         self.fingers = [self._joint_index[n] for n in FINGER_JOINTS]
-        self.tcp = self._links["robot"][TCP_LINK]
+        self.tcp = self._links["robot"][TCP_FRAME]
 
         # Torque control: switch off the default velocity motors that would fight it.
         p.setJointMotorControlArray(self.robot, self.arm, pb.VELOCITY_CONTROL, forces=[0.0] * 6)
@@ -182,7 +158,7 @@ class World:
             for link in range(-1, p.getNumJoints(uid)):
                 p.changeDynamics(uid, link, linearDamping=0.0, angularDamping=0.0)
 
-        self._tau_limit = TORQUE_LIMITS.copy()
+        self._tau_limit = np.array(TORQUE_LIMITS)
         self._viscous = np.zeros(6)
         self._coulomb = np.zeros(6)
         self._has_friction = False
@@ -386,7 +362,7 @@ class World:
 
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """TCP position (3,) and rotation (3, 3) in the world frame."""
-        return self.link_pose("robot", TCP_LINK)
+        return self.link_pose("robot", TCP_FRAME)
 
     def body_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """Pose of a body's URDF base frame (not its centre of mass): position (3,), rotation (3, 3)."""

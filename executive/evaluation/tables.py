@@ -1,15 +1,8 @@
-"""Compare mode: the three controllers on one task, side by side with the paper's numbers.
+"""The comparison's tables: the paper's layout, the step-outcome matrix, markdown and CSV.
 
-:func:`compare` runs MBSMC, NMBSMC and PID one after the other on the same task, seed and
-disturbances (the task's plant mismatch, encoder noise and delay — all drawn from the one
-seed, so every run sees the same cell) and writes into the report directory::
-
-    comparison.md               the tables below, readable as rendered markdown
-    comparison.csv              the same numbers, one tidy row per value
-    <controller>/report.json    each run's own report (executive.report schema)
-    <controller>/keyframes/<step>.png   the cell as each step ended (headless TinyRenderer)
-    plots/joints_<controller>.png       joint angle, velocity, acceleration, jerk, snap vs time
-    plots/torques.png, plots/tcp_path.png, plots/timeline.png
+Pure builders (no simulator): they take runs shaped like a run result (:class:`RunLike`)
+and return text. Compare mode (:mod:`executive.run.compare`) runs the controllers and
+writes these into ``comparison.md`` and ``comparison.csv``.
 
 The tables use each run's whole-run metrics (``RunResult.metrics``, keys as
 :func:`executive.evaluation.metrics.evaluate_run`), laid out like the paper's Table
@@ -21,9 +14,8 @@ in a table that fits a screen. Every value is marked against the paper's thresho
 simulation values stand beside ours with the ratio ours / paper.
 
 The builders (:func:`metric_cells`, :func:`comparison_markdown`, :func:`comparison_csv`)
-take anything shaped like a :class:`~executive.runner.RunResult` — ``controller``,
-``metrics``, ``steps`` (``name, reason, detail, origin, t_start, t_end, substates``) — so
-they are tested without a simulator.
+take anything shaped like :class:`RunLike` (an :class:`executive.run.runner.RunResult` is
+one), so they are tested without a simulator.
 """
 
 from __future__ import annotations
@@ -31,31 +23,73 @@ from __future__ import annotations
 import csv
 import io
 import math
-import sys
-import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Protocol, Sequence
 
 from executive.evaluation import paper
 from executive.outcome import Reason
 
 __all__ = [
-    "CONTROLLERS",
     "CARTESIAN_ROWS",
     "PAPER_ROWS",
+    "SubstateLike",
+    "StepLike",
+    "RunLike",
     "Cell",
-    "Comparison",
     "metric_cells",
     "success_matrix",
+    "headline",
     "comparison_markdown",
     "comparison_csv",
-    "compare",
-    "compare_main",
 ]
 
-#: The controllers compared, in the paper's order.
-CONTROLLERS: tuple[str, ...] = ("mbsmc", "nmbsmc", "pid")
+
+class SubstateLike(Protocol):
+    """One sub-state of a step, as the tables and the timeline read it."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def reason(self) -> Reason: ...
+    @property
+    def t_start(self) -> float: ...
+    @property
+    def t_end(self) -> float: ...
+
+
+class StepLike(Protocol):
+    """One step's outcome, as the tables read it (:class:`executive.run.runner.StepResult`)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def reason(self) -> Reason: ...
+    @property
+    def detail(self) -> str: ...
+    @property
+    def origin(self) -> str: ...
+    @property
+    def t_start(self) -> float: ...
+    @property
+    def t_end(self) -> float: ...
+    @property
+    def substates(self) -> Sequence[SubstateLike]: ...
+
+
+class RunLike(Protocol):
+    """One controller's run, as the tables read it (:class:`executive.run.runner.RunResult`)."""
+
+    @property
+    def controller(self) -> str: ...
+    @property
+    def metrics(self) -> Mapping[str, Any]: ...
+    @property
+    def steps(self) -> Sequence[StepLike]: ...
+    @property
+    def sim_time_s(self) -> float: ...
+    @property
+    def wall_time_s(self) -> float: ...
 
 #: The Cartesian rows: the paper's one "RMSE (Trajectory Error)" row, split by unit.
 CARTESIAN_ROWS: Mapping[str, tuple[str, tuple[str, ...]]] = {
@@ -150,7 +184,7 @@ def _cell(metric: str, controller: str, axis: str, value: float | None, i: int |
                 paper_experiment=_paper_value(paper.EXPERIMENT, controller, metric, i))
 
 
-def metric_cells(runs: Sequence[Any]) -> list[Cell]:
+def metric_cells(runs: Sequence[RunLike]) -> list[Cell]:
     """Every cell of the paper-layout table: each paper row × axis (and its max) × controller.
 
     A run without metrics (it could not run, or the log was too short) still gets every
@@ -191,7 +225,7 @@ def _md_table(header: Sequence[str], rows: Iterable[Sequence[str]], align: Seque
     return "\n".join(lines)
 
 
-def success_matrix(runs: Sequence[Any]) -> str:
+def success_matrix(runs: Sequence[RunLike]) -> str:
     """Markdown: controller × step, each cell the step's outcome; then one line per failure."""
     names: list[str] = []
     for run in runs:
@@ -205,7 +239,7 @@ def success_matrix(runs: Sequence[Any]) -> str:
             r = "—" if s is None else _reason(s.reason)
             cells.append("—" if s is None else f"{_PASS} ok" if r == "ok" else "– skipped" if r == "skipped" else f"{_FAIL} {r}")
             if s is not None and r not in ("ok", "skipped"):
-                where = s.origin.split("/")[-1] if getattr(s, "origin", "") else n
+                where = s.origin.split("/")[-1] if s.origin else n
                 detail = s.detail.removeprefix(f"{where}: ") or "(no detail)"  # the runner prefixes the origin
                 failures.append(f"- **{run.controller.upper()} · {n}** — `{r}` in `{where}` at t = {s.t_end:.2f} s: "
                                 f"{detail}")
@@ -217,7 +251,7 @@ def success_matrix(runs: Sequence[Any]) -> str:
     return text
 
 
-def _paper_layout(cells: Sequence[Cell], runs: Sequence[Any], render: Callable[[Cell], str],
+def _paper_layout(cells: Sequence[Cell], runs: Sequence[RunLike], render: Callable[[Cell], str],
                   with_threshold: bool) -> str:
     """The paper's table: one block of joint rows (θ1…θ6) and one of Cartesian rows (x…γ)."""
     index = {(c.metric, c.controller, c.axis): c for c in cells}
@@ -239,7 +273,7 @@ def _paper_layout(cells: Sequence[Cell], runs: Sequence[Any], render: Callable[[
     return "\n\n".join(blocks)
 
 
-def _extra_table(runs: Sequence[Any]) -> str:
+def _extra_table(runs: Sequence[RunLike]) -> str:
     rows = []
     for key, label, how in _EXTRA_ROWS:
         row = [label]
@@ -258,12 +292,12 @@ def _extra_table(runs: Sequence[Any]) -> str:
         rows.append(["∫τ² dt relative to MBSMC"] + [
             "—" if (v := _finite((r.metrics or {}).get("effort_tau2_total_N2m2s"))) is None else f"{v / base:.2f}×"
             for r in runs])
-    rows.append(["simulated time (s)"] + [f"{getattr(r, 'sim_time_s', 0.0):.1f}" for r in runs])
-    rows.append(["wall time (s)"] + [f"{getattr(r, 'wall_time_s', 0.0):.1f}" for r in runs])
+    rows.append(["simulated time (s)"] + [f"{r.sim_time_s:.1f}" for r in runs])
+    rows.append(["wall time (s)"] + [f"{r.wall_time_s:.1f}" for r in runs])
     return _md_table(["metric (whole run)", *[r.controller.upper() for r in runs]], rows)
 
 
-def _headline(cells: Sequence[Cell], runs: Sequence[Any]) -> str:
+def headline(cells: Sequence[Cell], runs: Sequence[RunLike]) -> str:
     index = {(c.metric, c.controller, c.axis): c for c in cells}
     rows = []
     for key, (label, _axes) in PAPER_ROWS.items():
@@ -276,7 +310,7 @@ def _headline(cells: Sequence[Cell], runs: Sequence[Any]) -> str:
                       "threshold"], rows, ["l", "l", "r", "r", "r", "r"])
 
 
-def comparison_markdown(runs: Sequence[Any], *, context: Sequence[tuple[str, str]] = (),
+def comparison_markdown(runs: Sequence[RunLike], *, context: Sequence[tuple[str, str]] = (),
                         images: Sequence[str] = ()) -> str:
     """The whole ``comparison.md``.
 
@@ -297,7 +331,7 @@ def comparison_markdown(runs: Sequence[Any], *, context: Sequence[tuple[str, str
             _paper_layout(cells, runs, lambda c: _fmt(c.value) + _mark(c), with_threshold=True), "",
             "## 3. Side by side with the paper's published simulation results", "",
             "Maxima over the six joints / three axes, as the paper's text quotes them; the ratio is ours / paper.", "",
-            _headline(cells, runs), "",
+            headline(cells, runs), "",
             "Per joint and axis — each cell is *ours · paper (ours / paper)*:", "",
             _paper_layout(cells, runs, lambda c: "—" if c.value is None and c.paper_simulation is None else
                           f"{_fmt(c.value)} · {_fmt(c.paper_simulation)} ({'—' if c.ratio is None else f'{c.ratio:.2g}'})",
@@ -319,7 +353,7 @@ def comparison_markdown(runs: Sequence[Any], *, context: Sequence[tuple[str, str
     return "\n".join(out)
 
 
-def comparison_csv(runs: Sequence[Any]) -> str:
+def comparison_csv(runs: Sequence[RunLike]) -> str:
     """The whole ``comparison.csv``: one tidy row per value.
 
     Columns: ``section`` (``paper_table`` | ``outcome`` | ``metric``), ``metric``, ``controller``,
@@ -350,165 +384,3 @@ def comparison_csv(runs: Sequence[Any]) -> str:
     return buf.getvalue()
 
 
-# --------------------------------------------------------------------------------------
-# Running the comparison
-# --------------------------------------------------------------------------------------
-
-
-@dataclass
-class Comparison:
-    """What :func:`compare` did.
-
-    Attributes:
-        runs: one RunResult per controller that was started (a stand-in with no log and a
-            ``numerical_fault`` first step for one that could not run).
-        errors: ``{controller: one-line fault}`` for the runs that could not run.
-        files: every file written, markdown and CSV first.
-        interrupted: the user stopped the comparison (Ctrl-C).
-        wall_time_s: the whole comparison, s.
-    """
-
-    runs: list[Any] = field(default_factory=list)
-    errors: dict[str, str] = field(default_factory=dict)
-    files: list[Path] = field(default_factory=list)
-    interrupted: bool = False
-    wall_time_s: float = 0.0
-
-    @property
-    def complete(self) -> bool:
-        """Every run ran to its end (whatever its outcome)."""
-        return not self.errors and not self.interrupted and all(not r.interrupted for r in self.runs)
-
-
-def _stand_in(task: Any, controller: str, reason: Reason, detail: str) -> Any:
-    """A RunResult for a controller that could not run: first step carries the fault, the rest skipped."""
-    from executive.runner import RunResult, StepResult
-
-    steps = tuple(StepResult(s.name, reason if i == 0 else Reason.SKIPPED, detail if i == 0 else "not reached",
-                             0.0, 0.0, 0.0, 0, s.name) for i, s in enumerate(task.steps))
-    return RunResult(controller=controller, gains={}, seed=task.seed, steps=steps, sim_time_s=0.0, wall_time_s=0.0,
-                     plan_time_s=0.0, metrics={}, log={}, vessel_held_after_abort=None)
-
-
-def compare(task: Any, *, task_path: str, task_sha256: str, report_dir: str | Path,
-            controllers: Sequence[str] = CONTROLLERS, keyframes: bool = True,
-            log: Callable[[str], None] | None = None) -> Comparison:
-    """Run ``controllers`` one after the other on ``task`` and write every comparison file.
-
-    Args:
-        task: the validated TaskSpec (its seed is every run's seed).
-        task_path, task_sha256: for the reports' headers.
-        report_dir: output directory (created).
-        keyframes: render each step's end state (``<controller>/keyframes/<step>.png``).
-        log: receives one progress line per state entry / step exit; None for silence.
-    """
-    from executive.errors import ExecutiveError
-    from executive.evaluation import plots
-    from executive.evaluation.keyframes import KeyframeRecorder
-    from executive.machine import Entered, Exited
-    from executive.report import report_dict, skipped_report, write_report
-    from executive.runner import run_task
-    from executive.world import TORQUE_LIMITS
-
-    wall0 = time.perf_counter()
-    out = Path(report_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    cmp = Comparison()
-    keyframe_paths: list[Path] = []
-    for name in controllers:
-        def progress(path: str, event: Any, _name: str = name) -> None:
-            if log is None:
-                return
-            parts = path.split("/")
-            if isinstance(event, Entered) and len(parts) == 3:
-                log(f"[{_name:6s} t = {event.t:7.2f} s] {parts[1]:16s} {parts[2]}")
-            elif isinstance(event, Exited) and len(parts) == 2 and event.record.outcome.reason is not Reason.SKIPPED:
-                o = event.record.outcome
-                mark = "ok" if o.success else f"FAILED {o.reason.value}: {o.detail}"
-                log(f"[{_name:6s} t = {event.record.t_end:7.2f} s] {parts[1]:16s} -> {mark}")
-
-        recorder = KeyframeRecorder(out / name / "keyframes") if keyframes else None
-        t0 = time.perf_counter()
-        try:
-            result = run_task(task, controller=name, progress=progress, keyframes=recorder)
-            report = report_dict(result, task_path=task_path, task_sha256=task_sha256)
-        except ExecutiveError as exc:  # a fault: this run could not run; the others still do
-            cmp.errors[name] = str(exc)
-            reason, result = Reason.NUMERICAL_FAULT, _stand_in(task, name, Reason.NUMERICAL_FAULT, str(exc))
-            report = skipped_report(task, task_path=task_path, task_sha256=task_sha256, controller=name, reason=reason,
-                                    detail=str(exc), wall_time_s=time.perf_counter() - t0)
-            if log is not None:
-                log(f"[{name:6s}] could not run: {exc}")
-        except KeyboardInterrupt:
-            cmp.interrupted = True
-            result = _stand_in(task, name, Reason.INTERRUPTED, "interrupted before the first step")
-            report = skipped_report(task, task_path=task_path, task_sha256=task_sha256, controller=name,
-                                    reason=Reason.INTERRUPTED, detail="interrupted before the first step",
-                                    wall_time_s=time.perf_counter() - t0)
-        cmp.runs.append(result)
-        cmp.files.append(write_report(report, out / name))
-        if recorder is not None:
-            keyframe_paths += list(recorder.written.values())
-        if cmp.interrupted or result.interrupted:
-            cmp.interrupted = True
-            break
-
-    plot_dir = out / "plots"
-    plotted = [r for r in cmp.runs if len(r.log.get("t", ())) > 5]
-    figures = [plots.joint_profiles(r, plot_dir / f"joints_{r.controller}.png") for r in plotted]
-    if plotted:
-        figures += [plots.torques(plotted, plot_dir / "torques.png", limits=list(TORQUE_LIMITS)),
-                    plots.tcp_paths(plotted, plot_dir / "tcp_path.png")]
-    figures.append(plots.timeline(cmp.runs, plot_dir / "timeline.png"))
-
-    plant = task.plant
-    context = [
-        ("task", f"`{task_path}` (sha256 `{task_sha256[:12]}…`)"),
-        ("seed", str(task.seed)),
-        ("steps", ", ".join(s.name for s in task.steps)),
-        ("same conditions for every run", f"link masses ×{plant.link_mass_scale}, model payload "
-         f"{plant.model_payload_mass} kg (real vessel carried), encoder noise {plant.encoder_noise} rad, "
-         f"command delay {plant.delay_cycles} cycle(s), time step {task.sim.time_step} s"),
-        ("controllers", ", ".join(f"{r.controller.upper()} {r.gains or ''}".strip() for r in cmp.runs)),
-    ]
-    if cmp.errors:
-        context.append(("could not run", "; ".join(f"{k}: {v}" for k, v in cmp.errors.items())))
-    if cmp.interrupted:
-        context.append(("interrupted", "the comparison was stopped; later controllers did not run"))
-    images = [p.relative_to(out).as_posix() for p in figures + keyframe_paths]
-    md = out / "comparison.md"
-    md.write_text(comparison_markdown(cmp.runs, context=context, images=images))
-    csv_path = out / "comparison.csv"
-    csv_path.write_text(comparison_csv(cmp.runs))
-    cmp.files = [md, csv_path, *cmp.files, *figures, *keyframe_paths]
-    cmp.wall_time_s = time.perf_counter() - wall0
-    return cmp
-
-
-def compare_main(task_path: Path, *, seed: int | None, report_dir: Path, quiet: bool) -> int:
-    """``run_task.py --controller all``: compare the three controllers and print the summary.
-
-    Returns the exit code: 0 when every run completed (whatever their outcomes), 1 when one
-    could not run or the comparison was interrupted, 2 for an invalid task file.
-    """
-    from executive.errors import SpecError
-    from executive.task import load_task
-
-    try:
-        task, digest = load_task(task_path)
-    except SpecError as exc:
-        sys.stderr.write(f"run_task.py: invalid task: {exc}\n")
-        return 2
-    if seed is not None:
-        task = task.model_copy(update={"seed": seed})
-    log = None if quiet else (lambda line: sys.stderr.write(line + "\n"))
-    if not quiet:
-        sys.stderr.write(f"task {task_path} · controllers {', '.join(CONTROLLERS)} · seed {task.seed}\n")
-    cmp = compare(task, task_path=str(task_path), task_sha256=digest, report_dir=report_dir, log=log)
-    cells = metric_cells(cmp.runs)
-    print(success_matrix(cmp.runs))
-    print()
-    print(_headline(cells, cmp.runs))
-    print(f"\ncompared {len(cmp.runs)} controllers in {cmp.wall_time_s:.1f} s wall · "
-          f"comparison: {Path(report_dir) / 'comparison.md'}")
-    return 0 if cmp.complete else 1

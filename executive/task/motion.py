@@ -1,6 +1,6 @@
-"""Tunables of the motion pipeline: the task file's ``planning`` and ``smoothing`` sections.
+"""Tunables of the motion pipeline: the task file's ``planning``, ``smoothing`` and ``cartesian`` sections.
 
-Strict, frozen pydantic models (:class:`executive.spec.Frozen`): an unknown key or a wrong
+Strict, frozen pydantic models (:class:`executive.task.types.Frozen`): an unknown key or a wrong
 type is a :class:`~executive.errors.SpecError` naming the key path. Every default is
 documented with its unit and why it has that value. SI units, rad.
 """
@@ -12,16 +12,10 @@ from typing import Annotated, Self
 
 from pydantic import Field, model_validator
 
-from executive.spec import Frozen
+from executive.robot import POSITION_LIMITS
+from executive.task.types import Frozen, NonNegFloat, PosFloat, Vec6
 
-__all__ = ["IKConfig", "PlanningConfig", "SmoothingConfig", "UR5E_JOINT_LIMITS"]
-
-PosFloat = Annotated[float, Field(gt=0)]
-NonNegFloat = Annotated[float, Field(ge=0)]
-Vec6 = tuple[float, float, float, float, float, float]
-
-#: UR5e joint position limits (rad): ±2π on every joint but the elbow (±π), as in the URDF.
-UR5E_JOINT_LIMITS: Vec6 = (2 * math.pi, 2 * math.pi, math.pi, 2 * math.pi, 2 * math.pi, 2 * math.pi)
+__all__ = ["IKConfig", "PlanningConfig", "SmoothingConfig", "CartesianSpec"]
 
 
 class IKConfig(Frozen):
@@ -43,7 +37,9 @@ class IKConfig(Frozen):
 class PlanningConfig(Frozen):
     """RRT* in the joint space, and the collision model it plans against (``planning``)."""
 
-    time_limit: PosFloat = 5.0  #: s; wall-clock ceiling (the iteration budget usually ends first)
+    #: s; wall-clock safety net only: the iteration budget ends a search (≈ 0.4 s at most here), and
+    #: reaching this limit is a ``no_plan`` failure, so results never depend on the machine's load
+    time_limit: PosFloat = 30.0
     max_iterations: Annotated[int, Field(ge=1)] = 3000  #: RRT* iterations; makes a seeded run reproducible
     refine_iterations: Annotated[int, Field(ge=0)] = 50  #: RRT* iterations kept after the first exact solution (≈ 3 ms each)
     #: rad; RRT* extension length (Euclidean, joint space). Long: the task's detours need one or
@@ -68,7 +64,7 @@ class PlanningConfig(Frozen):
 
     @model_validator(mode="after")
     def _bounds_in_limits(self) -> Self:
-        for i, (b, lim) in enumerate(zip(self.joint_bounds, UR5E_JOINT_LIMITS)):
+        for i, (b, lim) in enumerate(zip(self.joint_bounds, POSITION_LIMITS)):
             if not 0 < b <= lim + 1e-9:
                 raise ValueError(f"joint_bounds[{i}]: must be in (0, {lim:.4f}] rad, got {b}")
         return self
@@ -97,3 +93,21 @@ class SmoothingConfig(Frozen):
         def six(v: tuple[float, ...] | float) -> tuple[float, ...]:
             return tuple(v) if isinstance(v, tuple) else (float(v),) * 6
         return six(self.velocity), six(self.acceleration), six(self.jerk)
+
+
+class CartesianSpec(Frozen):
+    """Straight-line TCP motions (approach, retreat, lifting the sash, lowering into the holder).
+
+    Each runs on a jerk-limited profile along the line. Defaults are gentle: a filled
+    glass vessel and a sash handle are moved at 5 cm/s.
+    """
+
+    speed: PosFloat = 0.05  #: m/s
+    acceleration: PosFloat = 0.25  #: m/s²
+    jerk: PosFloat = 2.5  #: m/s³
+    window_opening: PosFloat = 0.25  #: how far the sash is raised (m)
+    carry_speed: PosFloat = 0.15  #: m/s while carrying the open vessel between the station and the holder
+    carry_acceleration: PosFloat = 0.5  #: m/s²: a free liquid surface tilts atan(0.5 / 9.81) ≈ 2.9°
+    carry_jerk: PosFloat = 2.5  #: m/s³
+    carry_clearance: PosFloat = 0.10  #: rise over a midpoint when the direct carry line is blocked (m)
+    settle: PosFloat = 0.3  #: rest at the end of every line before the next action (s)

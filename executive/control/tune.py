@@ -1,6 +1,8 @@
 """Particle-swarm tuning of any registered controller's gains under the plant mismatch.
 
-Cost of a gain set (one simulated run on a fresh World, the task's plant mismatch, its seed):
+Cost of a gain set: one run of the task's own control loop (:class:`~executive.control.loop.ControlLoop`,
+the loop every motion of a task runs) on a fresh World under the task's plant mismatch and
+seed, carrying the vessel's mass as an emulated payload (nothing is physically in the hand):
 
     J = max_j RMSE_j                              (rad, the paper's headline figure)
       + w_effort  · mean_j ∫(τ_j/τ_max,j)² dt / T  (dimensionless mean-square torque fraction)
@@ -14,7 +16,7 @@ starts at the law's current defaults, the rest uniformly; inertia 0.72, c1 = c2 
 (Clerc's constriction values), velocity clamped to 20 % of the box. Everything random comes
 from one ``numpy.random.Generator`` seeded by ``--seed``.
 
-    python -m executive.tune --controller mbsmc --particles 8 --iterations 8
+    python -m executive.control.tune --controller mbsmc --particles 8 --iterations 8
 
 prints the best gains as a YAML ``controller`` snippet (progress goes to stderr).
 """
@@ -31,77 +33,125 @@ from typing import Any
 import numpy as np
 
 from executive.control import REGISTRY, make
-from executive.control.config import PlantSpec
-from executive.model import ArmModel
-from executive.plant import Plant
-from executive.scene import build_scene
-from executive.spec import SceneSpec, SimSpec, load_yaml, validate
-from executive.tracking import Reference, TrackingLog, chattering, track
-from executive.world import TORQUE_LIMITS, World
+from executive.control.loop import ControlLoop
+from executive.evaluation.tracking import torque_second_difference
+from executive.motion.smoothing import excursion, rest_to_rest
+from executive.motion.trajectory import Trajectory
+from executive.outcome import Outcome, Reason
+from executive.robot import TORQUE_LIMITS
+from executive.sim.model import ArmModel
+from executive.sim.plant import Plant
+from executive.sim.scene import build_scene
+from executive.sim.world import World
+from executive.task.control import PlantSpec
+from executive.task.spec import TaskSpec, load_task
 
-__all__ = ["TUNED", "Task", "Dimension", "SPACES", "load_task", "tuning_reference", "run", "cost", "pso", "tune", "main"]
+__all__ = ["TrackingRun", "Dimension", "SPACES", "tuning_plant", "tuning_reference", "run", "cost", "pso", "tune",
+           "main"]
 
-#: PSO results (default task and mismatch, seed 7, 10 particles × 10 iterations, default weights).
-#: MBSMC's is reported only; its defaults stay the paper's 100/1/60, which meet every threshold.
-TUNED: Mapping[str, dict[str, Any]] = {
-    "mbsmc": {"P1": 126.0, "P2": 0.6447, "P3": 158.9},
-    "nmbsmc": {"P1": (9.481,) * 3 + (12.93,) * 3, "P2": (0.02863,) * 3 + (0.03414,) * 3,
-               "P3": (1000.0,) * 3 + (20.19,) * 3},
-    "pid": {"kp": (3790.0,) * 3 + (155.6,) * 3, "ki": (381.1,) * 3 + (206.6,) * 3, "kd": (118.7,) * 3 + (0.4962,) * 3},
-}
-DEFAULT_TASK = Path(__file__).resolve().parent.parent / "tasks" / "electrolyte_transfer.yaml"
+DEFAULT_TASK = Path(__file__).resolve().parents[2] / "tasks" / "electrolyte_transfer.yaml"
 ARM, WRIST, ALL = (0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5)
+_LIMITS = np.array(TORQUE_LIMITS)
 
 
-@dataclass(frozen=True, slots=True)
-class Task:
-    """The parts of a task file a tracking run needs."""
+@dataclass(frozen=True, slots=True, eq=False)
+class TrackingRun:
+    """What one run of the loop along a reference did (N = cycles run).
 
-    scene: SceneSpec
-    sim: SimSpec
-    plant: PlantSpec
-    seed: int
+    Attributes:
+        t: (N,) s. q, qd: (N, 6) true joint state (rad, rad/s), before the cycle's torque.
+        tau: (N, 6) commanded torque after the controller's saturation (N·m).
+        reference: the reference, cut to N samples.
+        aborted: the run stopped early because |e| exceeded the abort threshold.
+        planned: the reference's full length (cycles).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    reference: Trajectory
+    aborted: bool
+    planned: int
+
+    @property
+    def error(self) -> np.ndarray:
+        """e = q − q_d (rad), (N, 6)."""
+        return self.q - self.reference.q
+
+    @property
+    def saturated(self) -> np.ndarray:
+        """(N, 6) bool: joints whose command was clipped at its limit."""
+        return np.abs(self.tau) >= _LIMITS - 1e-9
+
+    def joint_rmse(self) -> np.ndarray:
+        """RMSE of e per joint (rad), (6,)."""
+        return np.sqrt(np.mean(self.error**2, axis=0))
+
+    def effort(self) -> np.ndarray:
+        """∫τ² dt per joint (N²·m²·s), rectangle rule over cycles (τ is held for a cycle), (6,)."""
+        return np.sum(self.tau**2, axis=0) * self.reference.dt
+
+    def saturation_fraction(self) -> float:
+        """Fraction of cycles in which any joint's command was clipped."""
+        return float(np.mean(np.any(self.saturated, axis=1))) if self.t.size else 0.0
 
 
-def load_task(path: str | Path = DEFAULT_TASK) -> Task:
-    """Scene, sim, plant (the file's ``plant`` section, carrying the scene's vessel as an emulated payload) and seed."""
-    doc, _ = load_yaml(path)
-    src = str(path)
-    plant = validate(PlantSpec, doc["plant"], src) if "plant" in doc else PlantSpec()
-    scene = validate(SceneSpec, doc["scene"], src)
-    # no vessel is physically in the hand here: emulate carrying it as the task would
-    plant = plant.model_copy(update={"payload_mass": scene.vessel.mass})
-    return Task(scene, validate(SimSpec, doc.get("sim", {}), src), plant, int(doc.get("seed", 0)))
+def tuning_plant(task: TaskSpec) -> PlantSpec:
+    """The task's plant mismatch, carrying the scene's vessel as an emulated payload (no vessel is in the hand)."""
+    return task.plant.model_copy(update={"payload_mass": task.scene.vessel.mass})
 
 
-def tuning_reference(home: np.ndarray, dt: float) -> Reference:
+def tuning_reference(home: np.ndarray, dt: float) -> Trajectory:
     """A short (3 s) multi-joint move for tuning: home → the excursion's first waypoint → home."""
-    full = Reference.excursion(home, dt=dt, duration=None)
+    full = excursion(home, dt=dt, duration=None)
     h = np.asarray(home, float)
     a = full.q[np.argmax(np.linalg.norm(full.q - h, axis=1))]  # the farthest point: waypoint A
-    return Reference.through([h, a, h], dt=dt, v_max=0.8, a_max=2.0, j_max=10.0, duration=3.0)
+    out, traj = rest_to_rest([h, a, h], dt=dt, v_max=0.8, a_max=2.0, j_max=10.0, duration=3.0)
+    if traj is None:  # pragma: no cover - fixed, valid limits
+        raise ValueError(f"tuning reference: {out.detail}")
+    return traj
 
 
-def run(name: str, gains: Mapping[str, Any] | None, task: Task, reference: Reference, *,
+def run(name: str, gains: Mapping[str, Any] | None, task: TaskSpec, reference: Trajectory, *,
         plant: PlantSpec | None = None, seed: int | None = None, abort_error: float | None = None,
-        **options: Any) -> TrackingLog:
-    """One tracking run of a registered law on a fresh World under the (task's) plant mismatch."""
-    spec = task.plant if plant is None else plant
+        **options: Any) -> TrackingRun:
+    """One run of the control loop for a registered law on a fresh World under the (tuning) plant mismatch.
+
+    Args:
+        plant: the mismatch; default :func:`tuning_plant` of ``task``.
+        seed: the encoder-noise seed; default the task's.
+        abort_error: stop once any |e| exceeds this (rad); ``None``: run to the end.
+        options: law-specific keyword options (``switching``, ``anti_windup``).
+    """
+    spec = tuning_plant(task) if plant is None else plant
     with World(build_scene(task.scene), task.sim) as world:
-        pl = Plant(spec, world, rng=np.random.default_rng(task.seed if seed is None else seed))
-        model = ArmModel(payload=pl.model_payload())
-        ctrl = make(name, gains, model, **options)
-        return track(world, ctrl, reference, pl, abort_error=abort_error)
+        seq = np.random.SeedSequence(task.seed if seed is None else seed)
+        pl = Plant(spec, world, rng=np.random.default_rng(seq))
+        ctrl = make(name, gains, ArmModel(payload=pl.model_payload()), **options)
+        ctrl.reset()
+        loop = ControlLoop(pl, ctrl)
+
+        def over(q: np.ndarray, q_ref: np.ndarray) -> Outcome | None:
+            err = float(np.max(np.abs(q - q_ref)))
+            return Outcome.fail(Reason.TRACKING_ERROR, f"|e| {err:.3f} rad") if err > abort_error else None
+
+        ended = loop.run(reference, check=None if abort_error is None else over)
+    log = loop.log.arrays()
+    n = ended.cycles
+    return TrackingRun(log["t"], log["q"], log["qd"], log["tau"], reference.head(n), not ended.outcome.success,
+                       len(reference))
 
 
-def cost(log: TrackingLog, n_planned: int, *, w_effort: float, w_chatter: float) -> float:
+def cost(log: TrackingRun, *, w_effort: float, w_chatter: float) -> float:
     """The tuning cost of one run (module docstring)."""
     if log.aborted:
-        return 10.0 + 1.0 - log.t.size / n_planned
-    T = log.t.size * log.reference.dt
+        return 10.0 + 1.0 - log.t.size / log.planned
+    dt = log.reference.dt
+    T = log.t.size * dt
     rmse = float(np.max(log.joint_rmse()))
-    effort = float(np.mean(np.sum((log.tau / TORQUE_LIMITS) ** 2, axis=0) * log.reference.dt) / T)
-    chat = float(np.mean(chattering(log.tau) / TORQUE_LIMITS))
+    effort = float(np.mean(np.sum((log.tau / _LIMITS) ** 2, axis=0) * dt) / T)
+    chat = float(np.mean(torque_second_difference(log.tau) / _LIMITS))
     return rmse + w_effort * effort + w_chatter * chat
 
 
@@ -177,17 +227,16 @@ def pso(f: Callable[[np.ndarray], float], dim: int, *, rng: np.random.Generator,
     return pbest[g], float(pcost[g])
 
 
-def tune(name: str, task: Task, *, seed: int, particles: int = 8, iterations: int = 8, w_effort: float = 1e-3,
-         w_chatter: float = 0.1, abort_error: float = 0.3, reference: Reference | None = None,
+def tune(name: str, task: TaskSpec, *, seed: int, particles: int = 8, iterations: int = 8, w_effort: float = 1e-3,
+         w_chatter: float = 0.1, abort_error: float = 0.3, reference: Trajectory | None = None,
          log: Callable[[str], None] = lambda s: None) -> tuple[dict[str, Any], float]:
     """PSO over ``name``'s gains; returns (best gains, best cost)."""
     space = SPACES[name]
     ref = reference if reference is not None else tuning_reference(np.array(task.scene.robot.home), task.sim.time_step)
-    n = ref.q.shape[0]
 
     def f(x: np.ndarray) -> float:
         g = gains_of(space, x)
-        c = cost(run(name, g, task, ref, abort_error=abort_error), n, w_effort=w_effort, w_chatter=w_chatter)
+        c = cost(run(name, g, task, ref, abort_error=abort_error), w_effort=w_effort, w_chatter=w_chatter)
         log(f"  {g} -> {c:.6g}")
         return c
 
@@ -205,7 +254,7 @@ def _yaml(name: str, gains: Mapping[str, Any], c: float) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m executive.tune", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m executive.control.tune", description=__doc__.split("\n\n")[0])
     ap.add_argument("--controller", required=True, choices=sorted(SPACES))
     ap.add_argument("--task", default=str(DEFAULT_TASK))
     ap.add_argument("--particles", type=int, default=8)
@@ -215,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--w-chatter", type=float, default=0.1)
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
-    task = load_task(a.task)
+    task = load_task(a.task)  # the strict loader: a bad file is one line and exit 2 (SpecError)
     log = (lambda s: None) if a.quiet else (lambda s: print(s, file=sys.stderr, flush=True))
     gains, c = tune(a.controller, task, seed=task.seed if a.seed is None else a.seed, particles=a.particles,
                     iterations=a.iterations, w_effort=a.w_effort, w_chatter=a.w_chatter, log=log)

@@ -8,15 +8,15 @@ scalar (every joint) or six values (θ1…θ6)::
       gains: {P1: 100.0, P2: 1.0, P3: 60.0}
 
 ``plant`` says how the simulated robot differs from the controller's model (see
-:mod:`executive.plant`). Every knob can be zero; :meth:`PlantSpec.ideal` zeroes them all.
+:mod:`executive.sim.plant`). Every knob can be zero; :meth:`PlantSpec.ideal` zeroes them all.
 
 The default mismatch, and why it is "moderate":
 
 * payload: the 0.36 kg vessel (0.12 kg glass + 0.24 kg electrolyte, the scene's default)
   held at the TCP, which the controller's model does not know (``model_payload_mass`` 0).
   In a task the vessel is physically in the fingers; the tuner and the controller benchmark
-  emulate it with ``payload_mass`` (:func:`executive.tune.load_task` sets it to the scene's
-  vessel mass);
+  emulate it with ``payload_mass`` (:func:`executive.control.tune.tuning_plant` sets it to
+  the scene's vessel mass);
 * link masses and inertias 5 % heavier than the URDF (a typical CAD-vs-real spread);
 * joint friction (viscous b, Coulomb τ_c) scaled with each joint's inertia so every joint
   sees a friction acceleration of the same order (≈ 1 rad/s²): b = (0.5, 0.5, 0.3, 0.05,
@@ -30,17 +30,18 @@ The default mismatch, and why it is "moderate":
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Self
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Annotated, Any, Literal, Self, Union
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Discriminator, Field, Tag, model_validator
 
-from executive.spec import Frozen, Vec3
+from executive.task.types import Frozen, NonNegFloat, PosFloat, Vec3, Vec6
 
-__all__ = ["Gain", "SMCGains", "NMBSMCGains", "PIDGains", "ControllerSpec", "ForcePulseSpec", "PlantSpec"]
+__all__ = ["Gain", "SMCGains", "NMBSMCGains", "PIDGains", "GAINS", "CONTROLLER_NAMES", "MBSMCSpec", "NMBSMCSpec",
+           "PIDSpec", "ControllerSpec", "controller_spec", "ForcePulseSpec", "PlantSpec"]
 
-PosFloat = Annotated[float, Field(gt=0)]
-NonNegFloat = Annotated[float, Field(ge=0)]
-Six = tuple[float, float, float, float, float, float]
+Six = Vec6
 #: a gain: one value for every joint, or one per joint (θ1…θ6)
 Gain = float | Six
 NonNegSix = tuple[NonNegFloat, NonNegFloat, NonNegFloat, NonNegFloat, NonNegFloat, NonNegFloat]
@@ -51,7 +52,12 @@ def _values(g: Gain) -> tuple[float, ...]:
 
 
 class SMCGains(Frozen):
-    """Sliding-surface gains σ = P1·e + P2·ė and switching gain P3 (the paper's PSO result)."""
+    """Sliding-surface gains σ = P1·e + P2·ė and switching gain P3: the paper's PSO result, 100/1/60.
+
+    Our own PSO of MBSMC (same procedure as :class:`PIDGains`) found P1 126, P2 0.645, P3 159
+    (P1/P2 = 195 against the paper's 100); the defaults stay the paper's, which already meet
+    every threshold on the default task.
+    """
 
     P1: Gain = 100.0  #: position weight of the surface (1/s when P2 = 1)
     P2: Gain = 1.0  #: velocity weight of the surface (dimensionless here)
@@ -70,7 +76,7 @@ class NMBSMCGains(SMCGains):
     100/1/60 — tuned for the model-based law, where they act through M(q) — are not
     transferable: at 1 kHz they make wrist 3 (≈ 1.1·10⁻³ kg·m²) unstable. Defaults: the
     same PSO as the other laws (see :class:`PIDGains`), two joint groups θ1–θ3 / θ4–θ6.
-    Reproduce: ``python -m executive.tune --controller nmbsmc --particles 10 --iterations 10``.
+    Reproduce: ``python -m executive.control.tune --controller nmbsmc --particles 10 --iterations 10``.
     """
 
     P1: Gain = (9.481, 9.481, 9.481, 12.93, 12.93, 12.93)
@@ -82,10 +88,10 @@ class PIDGains(Frozen):
     """Per-joint PID gains (N·m/rad, N·m/(rad·s), N·m·s/rad), no gravity term.
 
     The paper gives no PID gains. Defaults: the result of the same PSO that tunes the SMC
-    laws (:mod:`executive.tune`: same cost — max-joint RMSE + 1e-3·effort + 0.1·chattering —,
+    laws (:mod:`executive.control.tune`: same cost — max-joint RMSE + 1e-3·effort + 0.1·chattering —,
     same 3 s reference, default plant mismatch, task seed 7, 10 particles × 10 iterations,
     log-space bounds, two joint groups θ1–θ3 / θ4–θ6), cost 6.6·10⁻³ (NMBSMC's best 9.0·10⁻³,
-    MBSMC's 9.5·10⁻⁴). Reproduce: ``python -m executive.tune --controller pid --particles 10
+    MBSMC's 9.5·10⁻⁴). Reproduce: ``python -m executive.control.tune --controller pid --particles 10
     --iterations 10``.
     """
 
@@ -102,26 +108,58 @@ class PIDGains(Frozen):
         return self
 
 
-class ControllerSpec(Frozen):
-    """Which registered law runs and which of its gains differ from the law's defaults."""
+#: The gains model of every registered law, by the name task files and the CLI use.
+GAINS: Mapping[str, type[Frozen]] = MappingProxyType({"mbsmc": SMCGains, "nmbsmc": NMBSMCGains, "pid": PIDGains})
+#: The controllers a task can name, in the paper's order.
+CONTROLLER_NAMES: tuple[str, ...] = tuple(GAINS)
 
-    name: Literal["mbsmc", "nmbsmc", "pid"] = "mbsmc"
-    gains: dict[str, Gain] = {}
 
-    @model_validator(mode="after")
-    def _gains_known(self) -> Self:
-        from executive.control import REGISTRY  # late: the registry imports this module
+class MBSMCSpec(Frozen):
+    """``controller: {name: mbsmc, gains: {...}}``: the model-based SMC and its gains (missing ones default)."""
 
-        model = REGISTRY[self.name].Gains
-        for k in self.gains:
-            if k not in model.model_fields:
-                raise ValueError(f"gains.{k}: unknown gain for {self.name}; expected one of {sorted(model.model_fields)}")
-        try:
-            model(**self.gains)
-        except ValidationError as exc:
-            err = exc.errors()[0]
-            raise ValueError(f"gains.{'.'.join(str(p) for p in err['loc'])}: {err['msg']}") from None
-        return self
+    name: Literal["mbsmc"] = "mbsmc"
+    gains: SMCGains = SMCGains()
+
+
+class NMBSMCSpec(Frozen):
+    """``controller: {name: nmbsmc, gains: {...}}``."""
+
+    name: Literal["nmbsmc"]
+    gains: NMBSMCGains = NMBSMCGains()
+
+
+class PIDSpec(Frozen):
+    """``controller: {name: pid, gains: {...}}``."""
+
+    name: Literal["pid"]
+    gains: PIDGains = PIDGains()
+
+
+def _controller_tag(v: Any) -> str:
+    """The law a ``controller`` section names; a section without ``name`` is the default MBSMC."""
+    name = v.get("name", "mbsmc") if isinstance(v, dict) else getattr(v, "name", "mbsmc")
+    return name if name in GAINS else "unknown"
+
+
+#: The ``controller`` section: which registered law runs, and its gains (each law's own model,
+#: so an unknown gain or a bad value is rejected with its key path, ``controller.gains.P4``).
+ControllerSpec = Annotated[
+    Union[Annotated[MBSMCSpec, Tag("mbsmc")], Annotated[NMBSMCSpec, Tag("nmbsmc")], Annotated[PIDSpec, Tag("pid")]],
+    Discriminator(_controller_tag, custom_error_type="controller_name",
+                  custom_error_message=f"name: must be one of {', '.join(GAINS)}"),
+]
+
+_SPECS: Mapping[str, type[Frozen]] = MappingProxyType({"mbsmc": MBSMCSpec, "nmbsmc": NMBSMCSpec, "pid": PIDSpec})
+
+
+def controller_spec(name: str, gains: Frozen | None = None) -> MBSMCSpec | NMBSMCSpec | PIDSpec:
+    """The ``controller`` section for law ``name``, with ``gains`` or the law's defaults.
+
+    Raises:
+        KeyError: ``name`` is not a registered law.
+    """
+    cls = _SPECS[name]
+    return cls(name=name) if gains is None else cls(name=name, gains=gains)  # type: ignore[return-value]
 
 
 class ForcePulseSpec(Frozen):

@@ -1,7 +1,7 @@
 """The plant mismatch: how the simulated robot differs from the controller's model.
 
-:class:`Plant` wraps a :class:`~executive.world.World` (which it never bypasses) and adds,
-per :class:`~executive.control.config.PlantSpec`:
+:class:`Plant` wraps a :class:`~executive.sim.world.World` (which it never bypasses) and adds,
+per :class:`~executive.task.control.PlantSpec`:
 
 * **payload** — a point mass ``payload_mass`` at ``payload_com_tcp`` (TCP frame) that the
   PyBullet arm carries as the force it would exert on the gripper: weight plus d'Alembert
@@ -23,13 +23,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from executive.control.config import PlantSpec
-from executive.model import Payload
-from executive.world import World
+from executive.robot import TCP_FRAME
+from executive.sim.model import Payload
+from executive.sim.world import World
+from executive.task.control import PlantSpec
 
 __all__ = ["Plant"]
 
-_TCP = "hande_tcp"
+_TCP = TCP_FRAME
 
 
 class Plant:

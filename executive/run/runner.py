@@ -2,98 +2,55 @@
 
 :func:`run_task` builds the episode (world, plant, controller), runs the task's state
 machine on simulated time, holds the arm under control after an abort (the vessel is never
-dropped on purpose), and returns a :class:`RunResult` — always, also after a failure or
-Ctrl-C — from which :mod:`executive.report` writes ``report.json`` and the table.
+dropped on purpose), and returns a :class:`~executive.run.result.RunResult` — always, also
+after a failure or Ctrl-C. A run is a pure function of (task, controller, seed): nothing it
+uses outlives it (its PyBullet client is closed, its models and logs are its own).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Any, Callable
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
-from executive.episode import Episode
 from executive.evaluation.metrics import RunLog, evaluate_run
-from executive.machine import Event, Exited, Trace, run
-from executive.model import ArmModel
 from executive.outcome import Reason
-from executive.steps import build_task
-from executive.task import TaskSpec
-from executive.world import TORQUE_LIMITS
+from executive.robot import FINGER_LINKS, TORQUE_LIMITS
+from executive.run.episode import Episode
+from executive.run.machine import Event, Exited, Trace, run
+from executive.run.result import RunResult, StepResult, SubResult
+from executive.run.steps import build_task
+from executive.sim.model import ArmModel
+from executive.task.spec import TaskSpec
 
-__all__ = ["SubResult", "StepResult", "RunResult", "run_task", "Progress"]
+__all__ = ["run_task", "Progress", "Keyframes"]
 
 #: Live progress: called with (path, event) on every entry and exit of a state.
 Progress = Callable[[str, Event], None]
-
-
-@dataclass(frozen=True, slots=True)
-class SubResult:
-    name: str
-    reason: Reason
-    detail: str
-    t_start: float
-    t_end: float
-    attempt: int
-    metrics: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass(frozen=True, slots=True)
-class StepResult:
-    """One step's outcome (the last attempt's) and what it measured."""
-
-    name: str
-    reason: Reason
-    detail: str
-    t_start: float
-    t_end: float
-    plan_time_s: float
-    attempts: int
-    origin: str
-    metrics: dict[str, Any] = field(default_factory=dict)
-    substates: tuple[SubResult, ...] = ()
-
-    @property
-    def success(self) -> bool:
-        return self.reason is Reason.OK
-
-
-@dataclass(frozen=True, slots=True)
-class RunResult:
-    """A finished run."""
-
-    controller: str
-    gains: dict[str, Any]
-    seed: int
-    steps: tuple[StepResult, ...]
-    sim_time_s: float
-    wall_time_s: float
-    plan_time_s: float
-    metrics: dict[str, Any]
-    log: dict[str, np.ndarray]
-    vessel_held_after_abort: bool | None
-
-    @property
-    def success(self) -> bool:
-        return bool(self.steps) and all(s.success for s in self.steps)
-
-    @property
-    def interrupted(self) -> bool:
-        return any(s.reason is Reason.INTERRUPTED for s in self.steps)
+#: Called as ``keyframes(episode, step_name)`` when each step ends (images, video).
+Keyframes = Callable[[Episode, str], None]
 
 
 def run_task(task: TaskSpec, *, controller: str | None = None, gui: bool = False, connect_direct: bool = False,
-             progress: Progress | None = None, metrics: bool = True,
-             keyframes: Callable[[Episode, str], None] | None = None) -> RunResult:
+             progress: Progress | None = None, metrics: bool = True, keep_log: bool = True,
+             keyframes: Keyframes | None = None) -> RunResult:
     """Run every step of ``task`` with the chosen controller (default: the task's).
 
     Args:
-        keyframes: called as ``keyframes(episode, step_name)`` when each step ends (images).
+        controller: a registered law's name; the task's gains if it names the same law, else the law's defaults.
+        gui, connect_direct: PyBullet's GUI (``connect_direct`` keeps DIRECT: the GUI code path, headless).
+        progress: live progress callback.
+        metrics: compute the whole-run and per-step metrics.
+        keep_log: keep the per-cycle arrays in the result (drop them for campaigns).
+        keyframes: called when each step ends.
     """
     wall0 = time.perf_counter()
-    ep = Episode(task, controller_name=controller, gui=gui, connect_direct=connect_direct)
+    if controller is not None:
+        task = task.with_controller(controller)
+    ep = Episode(task, gui=gui, connect_direct=connect_direct)
     plan_times: dict[str, float] = {}
 
     def on_transition(path: str, event: Event) -> None:
@@ -112,22 +69,24 @@ def run_task(task: TaskSpec, *, controller: str | None = None, gui: bool = False
             held = _hold_after_abort(ep)
         sim_time = ep.world.time
         log = ep.log.arrays()
-        gains = dict(ep.controller.gains.model_dump()) if hasattr(ep.controller, "gains") else {}
+        gains = ep.controller.gains.model_dump(mode="json")
         name = ep.controller_spec.name
     finally:
         ep.close()
     steps = _steps(task, trace)
     run_metrics: dict[str, Any] = {}
     if metrics and len(log["t"]) > 2:
-        runlog = _runlog(log, task)
-        run_metrics = _safe_metrics(runlog)
+        runlog = _runlog(log, task, ep.kin)
+        log["tcp"], log["tcp_ref"] = runlog.tcp_pos, runlog.tcp_pos_ref  # world frame, for the TCP-path plot
+        run_metrics = _safe_metrics(runlog, task)
         steps = tuple(
-            _with_metrics(s, _safe_metrics(runlog, s.t_start, s.t_end)) if s.reason is not Reason.SKIPPED and s.t_end - s.t_start > 0.01 else s
+            _with_metrics(s, _safe_metrics(runlog, task, s.t_start, s.t_end)) if s.reached and s.t_end - s.t_start > 0.01 else s
             for s in steps)
     steps = tuple(_with_plan_time(s, plan_times.get(s.name, 0.0)) for s in steps)
-    return RunResult(controller=name, gains=gains, seed=task.seed, steps=steps, sim_time_s=sim_time,
-                     wall_time_s=time.perf_counter() - wall0, plan_time_s=sum(plan_times.values()),
-                     metrics=run_metrics, log=log, vessel_held_after_abort=held)
+    return RunResult(task_source=task.source, task_sha256=task.sha256, controller=name, gains=gains, seed=task.seed,
+                     steps=steps, sim_time_s=sim_time, wall_time_s=time.perf_counter() - wall0,
+                     plan_time_s=sum(plan_times.values()), metrics=run_metrics, log=log if keep_log else {},
+                     vessel_held_after_abort=held)
 
 
 def _hold_after_abort(ep: Episode) -> bool:
@@ -136,8 +95,7 @@ def _hold_after_abort(ep: Episode) -> bool:
     ep.hold(ep.task.safety.hold_after_abort, monitored=False)  # whatever tripped, the arm holds where it is
     if not ep.vessel_in_hand:
         return False
-    left = ep.world.contact_force("robot", "vessel", link_a="hande_left_finger")
-    right = ep.world.contact_force("robot", "vessel", link_a="hande_right_finger")
+    left, right = (ep.world.contact_force("robot", "vessel", link_a=pad) for pad in FINGER_LINKS)
     return left > 0.5 and right > 0.5
 
 
@@ -174,17 +132,19 @@ def _steps(task: TaskSpec, trace: Trace) -> tuple[StepResult, ...]:
 
 
 def _with_metrics(s: StepResult, m: dict[str, Any]) -> StepResult:
-    return StepResult(s.name, s.reason, s.detail, s.t_start, s.t_end, s.plan_time_s, s.attempts, s.origin,
-                      {**s.metrics, **m}, s.substates)
+    return replace(s, metrics={**s.metrics, **m})
 
 
 def _with_plan_time(s: StepResult, t: float) -> StepResult:
-    return StepResult(s.name, s.reason, s.detail, s.t_start, s.t_end, t, s.attempts, s.origin, s.metrics, s.substates)
+    return replace(s, plan_time_s=t)
 
 
-def _runlog(log: dict[str, np.ndarray], task: TaskSpec) -> RunLog:
-    """The metrics' view of the log: TCP paths from the model's FK of the measured and reference joints."""
-    arm = ArmModel()
+def _runlog(log: dict[str, np.ndarray], task: TaskSpec, arm: ArmModel) -> RunLog:
+    """The metrics' view of the log: TCP paths by FK of the measured and reference joints.
+
+    ``arm`` stands at the robot's base pose in the world (``scene.robot.base_xy``/``base_yaw``),
+    so the Cartesian figures are world-frame TCP positions, as the world reports them.
+    """
     n = len(log["t"])
     P, Pr = np.empty((n, 3)), np.empty((n, 3))
     R, Rr = np.empty((n, 3, 3)), np.empty((n, 3, 3))
@@ -193,14 +153,14 @@ def _runlog(log: dict[str, np.ndarray], task: TaskSpec) -> RunLog:
         Pr[k], Rr[k] = arm.fk(log["q_ref"][k])
     t = np.arange(n) * task.sim.time_step  # the control grid (the log's times are its samples)
     return RunLog(t=t, q=log["q"], qd=log["qd"], q_ref=log["q_ref"], qd_ref=log["qd_ref"], tau=log["tau"],
-                  tau_limit=TORQUE_LIMITS, tcp_pos=P, tcp_pos_ref=Pr, tcp_rot=R, tcp_rot_ref=Rr,
+                  tau_limit=np.array(TORQUE_LIMITS), tcp_pos=P, tcp_pos_ref=Pr, tcp_rot=R, tcp_rot_ref=Rr,
                   vessel_axis=log["vessel_axis"], vessel_acc=log["vessel_acc"], glass_force=log["glass_force"],
                   grip_force=log["grip_force"])
 
 
-def _safe_metrics(runlog: RunLog, t0: float | None = None, t1: float | None = None) -> dict[str, Any]:
+def _safe_metrics(runlog: RunLog, task: TaskSpec, t0: float | None = None, t1: float | None = None) -> dict[str, Any]:
     try:
-        return evaluate_run(runlog, t0=t0, t1=t1, gravity=(0.0, 0.0, -9.81))
+        return evaluate_run(runlog, t0=t0, t1=t1, gravity=(0.0, 0.0, -task.sim.gravity))
     except ValueError as exc:  # too short a slice: say so instead of inventing numbers
         return {"metrics_error": str(exc)}
 

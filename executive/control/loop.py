@@ -1,0 +1,151 @@
+"""The one closed control loop, and the log it writes.
+
+Every motion of a task, every PSO tuning run and the controller benchmark track their
+:class:`~executive.motion.trajectory.Trajectory` through :meth:`ControlLoop.run`, so gains
+are tuned on the very loop the task runs. One cycle ``k`` (at t_k = k·dt, one physics step):
+
+1. read the true joint state (q, q̇) from the world;
+2. the plant's encoders measure it (noise);
+3. the control law computes the torque from the measurement and the reference sample k;
+4. the cycle is recorded in the :class:`Log` (true state, reference, commanded torque);
+5. ``check`` — the caller's per-cycle observer: the safety monitors, a step's own check, a
+   deadline — may end the motion with an :class:`~executive.outcome.Outcome`;
+6. the plant actuates the torque (delay, pushes, payload) and the world steps;
+7. ``until`` may end the motion early with success (a gripper that has stopped).
+
+The log is preallocated: a motion's length is known before it runs, so :meth:`Log.reserve`
+grows the arrays once per motion (doubling), never per cycle.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from executive.control.base import Controller
+from executive.motion.trajectory import Trajectory
+from executive.outcome import Outcome
+from executive.sim.plant import Plant
+
+__all__ = ["Log", "ControlLoop", "Ended", "CycleCheck"]
+
+#: Per-cycle observer: given the true q and the reference q_ref (rad, (6,)), an outcome ends the motion.
+CycleCheck = Callable[[np.ndarray, np.ndarray], Outcome | None]
+
+#: The log's channels and the shape of one sample of each.
+CHANNELS: dict[str, tuple[int, ...]] = {
+    "t": (),  # s, world time at the start of the cycle
+    "q": (6,),  # rad, true joint angles (before the cycle's torque)
+    "qd": (6,),  # rad/s, true joint velocities
+    "q_ref": (6,),  # rad
+    "qd_ref": (6,),  # rad/s
+    "tau": (6,),  # N·m, commanded torque after the controller's saturation
+    "vessel_axis": (3,),  # the vessel's symmetry axis in the world (written by the monitors)
+    "vessel_acc": (3,),  # m/s², its filtered acceleration (monitors)
+    "glass_force": (),  # N, contact force on the glass from anything but the pads (monitors)
+    "grip_force": (),  # N, the larger pad force (monitors)
+}
+
+
+class Log:
+    """Per-cycle record of a run, in preallocated arrays (one row per control cycle).
+
+    Channels not written in a cycle (the vessel's, when nothing observes it) stay NaN.
+
+    Args:
+        capacity: initial rows; :meth:`reserve` grows it.
+    """
+
+    def __init__(self, capacity: int = 4096) -> None:
+        self.n = 0
+        self._cap = max(1, int(capacity))
+        self._data = {k: np.full((self._cap, *s), np.nan) for k, s in CHANNELS.items()}
+        self._bind()
+
+    def _bind(self) -> None:
+        d = self._data
+        self.t, self.q, self.qd, self.q_ref, self.qd_ref, self.tau = d["t"], d["q"], d["qd"], d["q_ref"], d["qd_ref"], d["tau"]
+        self.vessel_axis, self.vessel_acc = d["vessel_axis"], d["vessel_acc"]
+        self.glass_force, self.grip_force = d["glass_force"], d["grip_force"]
+
+    def __len__(self) -> int:
+        return self.n
+
+    def reserve(self, rows: int) -> None:
+        """Make room for ``rows`` more cycles (grows by doubling; called once per motion)."""
+        need = self.n + int(rows)
+        if need <= self._cap:
+            return
+        cap = max(need, 2 * self._cap)
+        for k, a in self._data.items():
+            b = np.full((cap, *a.shape[1:]), np.nan)
+            b[: self.n] = a[: self.n]
+            self._data[k] = b
+        self._cap = cap
+        self._bind()
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The recorded cycles, one array per channel (copies, (n, …))."""
+        return {k: a[: self.n].copy() for k, a in self._data.items()}
+
+
+@dataclass(frozen=True, slots=True)
+class Ended:
+    """How a motion ended.
+
+    Attributes:
+        outcome: OK (ran to its end, or ``until`` held) or the check's trip.
+        cycles: control cycles run.
+        q_hold: where the arm should be held next (rad, (6,)): the last reference sample on
+            success, the measured configuration where a trip stopped it.
+    """
+
+    outcome: Outcome
+    cycles: int
+    q_hold: np.ndarray
+
+
+class ControlLoop:
+    """A controller closing the loop around a plant, recording every cycle.
+
+    Args:
+        plant: the simulated robot seen through its mismatch (:class:`~executive.sim.plant.Plant`).
+        controller: the joint-torque law.
+        log: where cycles are recorded (a new one by default).
+    """
+
+    def __init__(self, plant: Plant, controller: Controller, log: Log | None = None) -> None:
+        self.plant = plant
+        self.world = plant.world
+        self.controller = controller
+        self.log = log if log is not None else Log()
+
+    def run(self, traj: Trajectory, *, check: CycleCheck | None = None,
+            until: Callable[[], bool] | None = None) -> Ended:
+        """Track ``traj`` one sample per cycle (module docstring)."""
+        if abs(traj.dt - self.world.dt) > 1e-12:
+            raise ValueError(f"trajectory dt {traj.dt} s differs from the world's {self.world.dt} s")
+        world, plant, log = self.world, self.plant, self.log
+        state, measure, law, actuate = world.arm_state, plant.measure, self.controller.torque, plant.actuate
+        q_r, qd_r, qdd_r = traj.q, traj.qd, traj.qdd
+        dt = traj.dt
+        n = len(traj)
+        log.reserve(n)
+        L_t, L_q, L_qd, L_qr, L_qdr, L_tau = log.t, log.q, log.qd, log.q_ref, log.qd_ref, log.tau
+        i = log.n
+        for k in range(n):
+            q, qd = state()
+            qm, qdm = measure(q, qd)
+            tau = law(qm, qdm, q_r[k], qd_r[k], qdd_r[k], dt)
+            L_t[i], L_q[i], L_qd[i], L_qr[i], L_qdr[i], L_tau[i] = world.time, q, qd, q_r[k], qd_r[k], tau
+            i += 1
+            log.n = i
+            trip = check(q, q_r[k]) if check is not None else None
+            if trip is not None:
+                return Ended(trip, k + 1, q.copy())  # hold where the arm is, under control
+            actuate(tau)
+            if until is not None and until():
+                return Ended(Outcome.ok(), k + 1, q_r[k].copy())
+        return Ended(Outcome.ok(), n, q_r[-1].copy())

@@ -1,0 +1,97 @@
+"""Vessel metrics: tilt of the glass and of the liquid's free surface, peak accelerations and forces.
+
+Pure functions (numpy only). The liquid-surface tilt is quasi-static: the angle between the
+vessel's axis and −g_app, g_app = g − a the apparent gravity in the vessel; it ignores sloshing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+__all__ = [
+    "GRAVITY",
+    "vessel_tilt",
+    "liquid_surface_tilt",
+    "peak_tilt",
+    "peak_liquid_tilt",
+    "peak_acceleration",
+    "peak_force",
+]
+
+#: Standard gravity (m/s²), world −z; a run's own gravity comes from its task's ``sim.gravity``.
+GRAVITY: tuple[float, float, float] = (0.0, 0.0, -9.81)
+
+
+# --------------------------------------------------------------------------------------
+# Vessel
+# --------------------------------------------------------------------------------------
+
+
+def _angle_between(u: FloatArray, v: FloatArray) -> FloatArray:
+    """Angle between row vectors, rad; atan2 keeps small angles accurate."""
+    cross = np.linalg.norm(np.cross(u, v), axis=-1)
+    return np.arctan2(cross, np.sum(u * v, axis=-1))
+
+
+def vessel_tilt(axis: ArrayLike) -> FloatArray:
+    """Angle between the vessel axis and world +z.
+
+    Args:
+        axis: ``(N, 3)`` or ``(3,)`` vessel symmetry axis in world (any length > 0).
+
+    Returns:
+        ``(N,)`` or ``()`` rad.
+    """
+    a = np.asarray(axis, dtype=float)
+    return _angle_between(a, np.broadcast_to([0.0, 0.0, 1.0], a.shape))
+
+
+def liquid_surface_tilt(
+    axis: ArrayLike, acc: ArrayLike, *, gravity: ArrayLike = GRAVITY
+) -> FloatArray:
+    """Quasi-static tilt of the liquid surface relative to the vessel.
+
+    The angle between the vessel axis and −g_app = a − g (a free surface lies normal to the
+    apparent gravity g_app = g − a).
+
+    Args:
+        axis: ``(N, 3)`` or ``(3,)`` vessel axis in world.
+        acc: ``(N, 3)`` or ``(3,)`` vessel linear acceleration in world, m/s².
+        gravity: ``(3,)`` world gravity, m/s².
+
+    Returns:
+        ``(N,)`` or ``()`` rad.
+    """
+    a = np.asarray(axis, dtype=float)
+    up_apparent = np.asarray(acc, dtype=float) - np.asarray(gravity, dtype=float)
+    return _angle_between(a, np.broadcast_to(up_apparent, a.shape))
+
+
+def _peak(x: FloatArray) -> float:
+    return float(np.max(x)) if x.size else math.nan
+
+
+def peak_tilt(axis: ArrayLike) -> float:
+    """Peak vessel tilt, rad, of ``(N, 3)`` axis samples."""
+    return _peak(vessel_tilt(axis))
+
+
+def peak_liquid_tilt(axis: ArrayLike, acc: ArrayLike, *, gravity: ArrayLike = GRAVITY) -> float:
+    """Peak liquid-surface tilt, rad (see :func:`liquid_surface_tilt`)."""
+    return _peak(liquid_surface_tilt(axis, acc, gravity=gravity))
+
+
+def peak_acceleration(acc: ArrayLike) -> float:
+    """Peak ‖a‖, m/s², of ``(N, 3)`` acceleration samples."""
+    return _peak(np.linalg.norm(np.asarray(acc, dtype=float), axis=-1))
+
+
+def peak_force(force: ArrayLike) -> float:
+    """Peak force magnitude, N, of ``(N,)`` magnitudes or ``(N, 3)`` vectors."""
+    f = np.asarray(force, dtype=float)
+    return _peak(np.abs(f) if f.ndim == 1 else np.linalg.norm(f, axis=-1))

@@ -1,0 +1,147 @@
+"""The house: layers that import only downwards, no cycles, one PyBullet module, small modules.
+
+Read from the source (``ast``), not from what happens to be imported at run time: a late
+import inside a function counts as much as one at the top of a file.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT
+
+PKG = ROOT / "executive"
+
+#: Each layer may import its own and the earlier ones only: the data path of the README.
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("executive.errors", "executive.outcome", "executive.robot", "executive.assets"),
+    ("executive.evaluation",),
+    ("executive.task",),
+    ("executive.sim",),
+    ("executive.motion",),
+    ("executive.control",),
+    ("executive.run",),
+    ("executive",),  # the public API (__init__) sits on top
+)
+
+
+def _module(path: Path) -> str:
+    rel = path.relative_to(ROOT).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _layer(module: str) -> int:
+    for i, prefixes in enumerate(LAYERS):
+        if any(module == p or module.startswith(p + ".") for p in prefixes if p != "executive"):
+            return i
+    if module == "executive":
+        return len(LAYERS) - 1
+    raise AssertionError(f"{module} belongs to no layer: add it to LAYERS")
+
+
+def _imports(path: Path) -> set[str]:
+    """Every module named in an import statement anywhere in the file (absolute names)."""
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.add(node.module)
+            out |= {f"{node.module}.{a.name}" for a in node.names}  # `from executive.sim import world`
+    return out
+
+
+SOURCES = sorted(PKG.rglob("*.py"))
+MODULES = {_module(p): p for p in SOURCES}
+
+
+def _graph() -> dict[str, set[str]]:
+    graph: dict[str, set[str]] = {}
+    for mod, path in MODULES.items():
+        targets = set()
+        for name in _imports(path):
+            while name and name not in MODULES:  # `executive.motion.Trajectory` → executive.motion
+                name = name.rpartition(".")[0]
+            if name and name != mod and name.startswith("executive"):
+                targets.add(name)
+        graph[mod] = targets
+    return graph
+
+
+def test_every_import_inside_the_package_runs_down_the_layers():
+    """task → sim → motion → control → run: a module imports only its own layer and the ones before it."""
+    up = [f"{a} (layer {_layer(a)}) imports {b} (layer {_layer(b)})"
+          for a, targets in _graph().items() for b in targets if _layer(b) > _layer(a)]
+    assert not up, "\n".join(up)
+
+
+def test_the_import_graph_has_no_cycle():
+    """A cycle would make two modules one concept: find any strongly connected component."""
+    graph = _graph()
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles: list[list[str]] = []
+
+    def visit(v: str) -> None:  # Tarjan
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                cycles.append(sorted(comp))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    assert not cycles, cycles
+
+
+def test_only_the_world_imports_pybullet():
+    """The simulator has one adaptor, so a model, a planner or a metric can never touch physics state."""
+    users = sorted(m for m, p in MODULES.items() if any(n == "pybullet" or n.startswith("pybullet.") for n in _imports(p)))
+    assert users == ["executive.sim.world"], users
+
+
+def test_evaluation_is_pure_and_matplotlib_loads_only_in_the_plots():
+    """Metrics and tables are numbers in, numbers out: no simulator, no model library, no plotting outside plots.py."""
+    heavy = ("pybullet", "pinocchio", "ompl", "ruckig", "coal")
+    for mod, path in MODULES.items():
+        names = _imports(path)
+        if mod.startswith("executive.evaluation"):
+            assert not [n for n in names if n.split(".")[0] in heavy], mod
+        if mod != "executive.evaluation.plots":
+            assert not [n for n in names if n.split(".")[0] == "matplotlib"], mod
+
+
+def test_a_run_without_plots_never_imports_matplotlib():
+    """Memory: a task run (and import executive) must not pay for the plotting library."""
+    code = ("import sys, executive as ex; from executive.run import runner, compare; "
+            "print('matplotlib' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
+    assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=[str(p.relative_to(ROOT)) for p in SOURCES])
+def test_every_module_stays_small_enough_to_read_in_one_sitting(path: Path):
+    """One concept per module: about 400 lines at most (docstrings included)."""
+    assert len(path.read_text().splitlines()) <= 450
