@@ -204,7 +204,9 @@ def rest_to_rest(waypoints: np.ndarray, *, dt: float, v_max: float | np.ndarray,
                  duration: float | None = None) -> tuple[Outcome, Trajectory | None]:
     """Rest-to-rest jerk-limited segments through ``waypoints`` (K, 6), all joints synchronised.
 
-    The tuning and benchmark references (:func:`excursion`) are made this way.
+    The tuning and benchmark references (:func:`excursion`) are made this way, with Ruckig's
+    default time synchronisation (every joint arrives together; the path need not be the
+    straight chord): the published PSO gains were tuned on exactly these references.
 
     Args:
         dt: sample period (s).
@@ -217,7 +219,7 @@ def rest_to_rest(waypoints: np.ndarray, *, dt: float, v_max: float | np.ndarray,
     z = [0.0] * 6
     qs, vs, accs = [], [], []
     for k in range(len(wp) - 1):
-        out, traj = profile(wp[k], z, wp[k + 1], z, v_max=lim[0], a_max=lim[1], j_max=lim[2])
+        out, traj = profile(wp[k], z, wp[k + 1], z, v_max=lim[0], a_max=lim[1], j_max=lim[2], phase=False)
         if traj is None:
             return Outcome.fail(out.reason, f"segment {k + 1}: {out.detail}"), None
         for i in range(int(np.ceil(traj.duration / dt))):
