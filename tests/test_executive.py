@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 import run_task
@@ -29,6 +30,31 @@ def _task(**updates) -> TaskSpec:
         return base
 
     return TaskSpec.model_validate_json(json.dumps(merge(doc, updates)), strict=True)
+
+
+TASKS = sorted((DEFAULT_TASK.parent).glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", TASKS, ids=[p.stem for p in TASKS])
+def test_every_shipped_task_succeeds_with_mbsmc(path):
+    """A task in tasks/ is a promise to users: run as shipped, MBSMC completes every step, checked physically."""
+    result = run(load_task(path), controller="mbsmc", metrics=False, keep_log=False)
+    assert result.success, [(s.name, s.reason.value, s.detail) for s in result.steps if not s.success]
+
+
+def test_metrics_see_the_tcp_where_the_world_has_it_when_the_base_is_moved():
+    """A docked base off the origin: the Cartesian log must be the world's TCP, not the model's at the origin."""
+    seen = {}
+
+    def at_end(ep, name):
+        seen[name] = (ep.world.time, ep.world.tcp_pose()[0])
+
+    task = _task(scene={"robot": {"base_xy": [0.02, -0.015], "base_yaw": 0.02}}, steps=["open_window"])
+    result = run(task, keyframes=at_end)
+    assert result.success, result.steps[0].detail
+    t_end, p_world = seen["open_window"]
+    # the step ends holding still: the last logged TCP is where the world reports it (to tracking accuracy)
+    assert np.linalg.norm(result.log["tcp"][-1] - p_world) < 2e-3
 
 
 @pytest.mark.parametrize("seed", REGRESSION_SEEDS)

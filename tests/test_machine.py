@@ -77,13 +77,15 @@ class Replanning(Sequence[Ctx]):
     def __init__(self, name: str, children: list[Leaf[Ctx]], *, policy: Retry) -> None:
         super().__init__(name, children, policy=policy)
         self.retries: list[tuple[Outcome, int]] = []
+        self.back_off: list[Outcome] = []  #: what on_retry returns, attempt by attempt (None when empty)
 
     def on_enter(self, ctx: Ctx) -> None:
         ctx.log.append(f"enter {self.name}")
 
-    def on_retry(self, ctx: Ctx, failure: Outcome, retry: int) -> None:
+    def on_retry(self, ctx: Ctx, failure: Outcome, retry: int) -> Outcome | None:
         ctx.log.append(f"retry {self.name} {retry}")
         self.retries.append((failure, retry))
+        return self.back_off.pop(0) if self.back_off else None
 
     def on_exit(self, ctx: Ctx, outcome: Outcome) -> None:
         ctx.log.append(f"exit {self.name} {outcome.reason}")
@@ -493,3 +495,15 @@ def test_running_something_that_is_not_a_state_is_a_definition_error() -> None:
     """run() accepts only the two kinds of state the machine knows how to enter."""
     with pytest.raises(MachineDefinitionError, match="root"):
         run(object(), Ctx(), clock=FakeClock())  # type: ignore[arg-type]
+
+
+def test_a_failed_retry_preparation_ends_that_attempt_with_its_outcome_and_skips_the_children() -> None:
+    """A back-off that cannot move is the attempt's result: the step must not replan from a blocked pose."""
+    step = Replanning("step", [Scripted("move", MISSED, OK), Scripted("lift")], policy=Retry(2))
+    step.back_off = [Outcome.fail(Reason.IN_COLLISION, "back-off line collides at 12 mm")]
+    trace, ctx = execute(Sequence("task", [step]))
+    attempts = [r for r in trace.records if r.path == "task/step"]
+    assert [r.outcome.reason for r in attempts] == [Reason.GRASP_MISSED, Reason.IN_COLLISION, Reason.OK]
+    second = [r for r in trace.records if r.path.startswith("task/step/") and r.attempt == 2]
+    assert [r.outcome.reason for r in second] == [Reason.SKIPPED, Reason.SKIPPED]
+    assert runs(ctx) == ["move", "move", "lift"]  # attempt 2 ran nothing; attempt 3 retried from its back-off

@@ -77,3 +77,15 @@ def test_pre_handle_to_above_the_holder_goes_around_the_station(lab):
     res, path = Planner(checker, seed=1).plan(q_a, q_b)
     assert res.success, res.detail
     assert _dense_valid(checker, path)
+
+
+def test_reaching_the_wall_clock_safety_limit_is_no_plan_with_the_figure(lab):
+    """Iterations bound the search; the clock is only a safety net, and hitting it is a failure, never a plan."""
+    spec, lay, checker, arm = lab
+    home = np.array(spec.robot.home)
+    R_V = np.column_stack([[0, 1, 0], [0, 0, 1], [1, 0, 0]]).astype(float)
+    _, q_a = solve_ik(arm, pose(lay.handle_W(0.0) - 0.10 * lay.approach_W, R_HANDLE), home, checker=checker)
+    _, q_b = solve_ik(arm, pose(lay.holder_seat_W + [0, 0, 0.20], R_V), home, checker=checker)
+    res, path = Planner(checker, PlanningConfig(time_limit=1e-4), seed=1).plan(q_a, q_b)
+    assert path is None and res.reason == "no_plan"
+    assert "safety limit of 0.0 s" in res.detail and "iterations" in res.detail

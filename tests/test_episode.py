@@ -1,0 +1,82 @@
+"""The episode: its random streams, its step primitives' bookkeeping, and the world it leaves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from executive.outcome import Outcome, Reason
+from executive.run import steps
+from executive.run.episode import Episode, Streams
+from executive.task.spec import load_task
+
+from conftest import DEFAULT_TASK
+
+
+def _noise_after(task, plans: int) -> np.ndarray:
+    """Solve IK ``plans`` times (each draws an IK seed), then read the encoders once."""
+    ep = Episode(task)
+    try:
+        for _ in range(plans):
+            ep.reach(ep.geometry.handle(0.0))
+        q, qd = ep.world.arm_state()
+        return ep.plant.measure(q, qd)[0] - q
+    finally:
+        ep.close()
+
+
+def test_planning_more_or_less_leaves_the_encoder_noise_sequence_unchanged():
+    """One stream per consumer: with one shared generator, every IK seed drawn would shift the noise."""
+    task = load_task(DEFAULT_TASK).updated({"plant.encoder_noise": 1e-3})
+    assert np.array_equal(_noise_after(task, 0), _noise_after(task, 3))
+
+
+def test_the_streams_of_one_seed_are_independent_and_reproducible():
+    """Spawned children of one SeedSequence: same seed → same draws; the three streams differ from each other."""
+    a, b = Streams.from_seed(11), Streams.from_seed(11)
+    draws = [g.standard_normal(4) for g in (a.ik, a.planner, a.noise)]
+    assert all(np.array_equal(x, g.standard_normal(4)) for x, g in zip(draws, (b.ik, b.planner, b.noise)))
+    assert not np.allclose(draws[0], draws[1]) and not np.allclose(draws[1], draws[2])
+
+
+class _FakeArm:
+    def __init__(self) -> None:
+        self.payload = "vessel"
+
+    def set_payload(self, p) -> None:
+        self.payload = p
+
+
+class _StuckFingers:
+    """An episode whose gripper cannot open (a fault in the servo): the release fails."""
+
+    def __init__(self) -> None:
+        self.vessel_in_hand = True
+        self.arm = _FakeArm()
+
+    def gripper(self, opening: float) -> Outcome:
+        return Outcome.fail(Reason.TIMEOUT, "fingers did not move within 1.5 s")
+
+
+def test_a_release_that_fails_keeps_the_vessel_in_hand():
+    """If the fingers did not open, the vessel is still held: the monitors, the planner and the model keep it."""
+    ep = _StuckFingers()
+    out = steps._release_vessel(ep)  # type: ignore[arg-type]
+    assert out.reason is Reason.TIMEOUT
+    assert ep.vessel_in_hand is True and ep.arm.payload == "vessel"
+
+
+@pytest.mark.slow
+def test_the_world_holds_only_the_finger_gear_after_every_step_of_a_full_episode():
+    """No constraint fakes a grasp at any time: after each step the world's only constraint is the Hand-E's gear."""
+    from executive.run.runner import run_task
+
+    seen: dict[str, list] = {}
+
+    def after_step(ep, name):
+        seen[name] = ep.world.constraints()
+
+    result = run_task(load_task(DEFAULT_TASK), metrics=False, keep_log=False, keyframes=after_step)
+    assert result.success, [(s.name, s.detail) for s in result.steps if not s.success]
+    gear = [("robot", "hande_left_finger", "robot", "hande_right_finger")]
+    assert seen and all(c == gear for c in seen.values()), seen
