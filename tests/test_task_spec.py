@@ -70,7 +70,7 @@ MALFORMED = [
     ("off_is_not_a_boolean", "sim:\n  sleeping: off\n", "sim.sleeping"),
     ("off_as_a_number", "OFF_AS_NUMBER", "scene.gripper.grip_force"),
     ("empty_file", "", "the file is empty"),
-    ("not_yaml_at_all", "{{{ : : [\n", "not valid YAML"),
+    ("not_yaml_at_all", "{{{ : : [\n", "must be a string, got a mapping (complex key)"),
     ("unknown_step_name", _set("steps", ["open_window", "fly_away"]), "steps[1]"),
     ("duplicate_step", _set("steps", ["open_window", "open_window"]), "steps: each step may appear once"),
     ("unknown_controller", _set("controller.name", "lqr"), "controller.name"),

@@ -1,30 +1,27 @@
 """Strict task-file loading: YAML → a plain document → validated, frozen specification objects.
 
-Every task file is read with a YAML loader that knows only YAML 1.2's booleans
-(``true``/``false``): YAML 1.1's ``on/off/yes/no`` stay strings, so ``gripper: off`` can
-never turn silently into ``False``. The document is then validated by pydantic models that
-forbid unknown keys, take no coercions (``strict``) and are frozen. Any error becomes one
-:class:`~executive.errors.SpecError` whose message names the file and the key path::
+A task file is read by :mod:`executive.task.reader` (bounded YAML 1.2: size, aliases,
+nesting and keys limited; ``on/off/yes/no`` stay strings, ``1e-4`` is a float), then
+validated by pydantic models that forbid unknown keys, take no coercions (``strict``), reject
+non-finite floats and are frozen. Any error becomes one :class:`~executive.errors.SpecError`
+whose message names the file and the key path::
 
     tasks/bad.yaml: scene.holder.clearance: must be > 0 m, got -0.002
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
-import re
 import types
 import typing
-from pathlib import Path
+from functools import lru_cache
 from typing import Any, TypeVar
 
-import yaml
-from functools import lru_cache
 
 from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from executive.errors import SpecError
+from executive.task.reader import format_loc, load_yaml
 
 __all__ = ["load_yaml", "validate", "format_loc"]
 
@@ -37,69 +34,6 @@ _UNION_TAGS = frozenset({"mbsmc", "nmbsmc", "pid", "unknown"})
 @lru_cache(maxsize=16)
 def _adapter(tp: Any) -> TypeAdapter:
     return TypeAdapter(tp)
-
-class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2 booleans only (``on/off/yes/no`` stay strings); no timestamps."""
-
-
-_StrictLoader.yaml_implicit_resolvers = {
-    k: [(tag, rx) for tag, rx in v if tag not in ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:timestamp")]
-    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.copy().items()
-}
-_StrictLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
-)
-
-
-def _no_duplicate_keys(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    seen: set = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", key_node.start_mark
-            )
-        seen.add(key)
-    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
-
-
-_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _no_duplicate_keys)
-
-
-def load_yaml(path: str | Path) -> tuple[Any, str]:
-    """Read a YAML file strictly. Returns ``(document, sha256 of the bytes)``.
-
-    Raises:
-        SpecError: the file is missing, unreadable, not YAML, or empty.
-    """
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise SpecError(str(p), "", f"cannot read the file ({exc.strerror})") from None
-    try:
-        doc = yaml.load(raw.decode("utf-8"), Loader=_StrictLoader)  # noqa: S506 - strict SafeLoader
-    except UnicodeDecodeError:
-        raise SpecError(str(p), "", "not UTF-8 text") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise SpecError(str(p), "", f"not valid YAML: {problem}{where}") from None
-    if doc is None:
-        raise SpecError(str(p), "", "the file is empty")
-    return doc, hashlib.sha256(raw).hexdigest()
-
-
-def format_loc(loc: tuple[Any, ...]) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out
-
 
 def _keys_at(root: Any, loc: tuple[Any, ...]) -> list[str] | None:
     """The keys a section accepts: the fields of the model at ``loc`` under ``root`` (None if unknown)."""
