@@ -1,39 +1,127 @@
-"""Wall time, simulated time and real-time factor of the default episode, planning included.
+"""Wall time, real-time factor and the per-cycle cost split of one episode, planning included.
 
-    python bench/episode.py [--task PATH] [--controller NAME]
+    python bench/episode.py [--task PATH] [--controller NAME] [--no-split]
 
-Prints the step table's essentials, then a final JSON line.
+Run 1 (the figures of record) times only ``stepSimulation`` (two clock reads a cycle), so in
+one run it gives the whole cycle, the bare physics step of the same scene states, and their
+difference, the per-cycle overhead. Run 2 (skipped with ``--no-split``) also times each part
+of the cycle — state read, encoders, control law, monitors and step checks, plant, logging —
+with wrappers that add about a microsecond each, so its parts are for where-does-it-go only.
+Peak RSS is the process's own after run 1 (imports included). Prints the step table's
+essentials, then a final JSON line.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import resource
 import time
+from collections import defaultdict
 from pathlib import Path
 
-from executive.run.runner import run_task
+from executive.sim import world as world_module
 from executive.task.spec import load_task
 
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "electrolyte_transfer.yaml"
+
+
+class _Clock:
+    """Accumulates wall time per label around wrapped callables."""
+
+    def __init__(self) -> None:
+        self.total: dict[str, float] = defaultdict(float)
+
+    def wrap(self, label: str, fn):
+        total, clock = self.total, time.perf_counter
+
+        def timed(*args, **kwargs):
+            t0 = clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                total[label] += clock() - t0
+
+        return timed
+
+
+def _run(task, controller: str, split: bool):
+    from executive.control.loop import ControlLoop
+    from executive.run import episode as episode_module
+    from executive.run.runner import run_task
+
+    clock = _Clock()
+    pb = world_module.pb
+    step_sim = pb.stepSimulation
+    pb.stepSimulation = clock.wrap("physics", step_sim)
+    originals = {}
+    if split:
+        original_init = episode_module.Episode.__init__
+
+        def init(self, *a, **kw):
+            original_init(self, *a, **kw)
+            w, p, c, m = self.world, self.plant, self.controller, self.monitor
+            w.arm_state = clock.wrap("state_read", w.arm_state)
+            p.measure = clock.wrap("encoders", p.measure)
+            c.torque = clock.wrap("control_law", c.torque)
+            p.actuate = clock.wrap("plant_and_physics", p.actuate)
+            m.sample = clock.wrap("monitors", m.sample)
+            m.check = clock.wrap("monitors", m.check)
+            self.loop = ControlLoop(p, c, self.log)
+
+        originals["init"] = original_init
+        episode_module.Episode.__init__ = init
+        loop_run = ControlLoop.run
+        ControlLoop.run = clock.wrap("loop", loop_run)
+        originals["loop"] = loop_run
+    try:
+        t0 = time.perf_counter()
+        r = run_task(task, controller=controller, metrics=False, keep_log=False)
+        wall = time.perf_counter() - t0
+    finally:
+        pb.stepSimulation = step_sim
+        if split:
+            episode_module.Episode.__init__ = originals["init"]
+            ControlLoop.run = originals["loop"]
+    return r, wall, clock.total
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", type=Path, default=TASK)
     ap.add_argument("--controller", default="mbsmc")
+    ap.add_argument("--no-split", action="store_true", help="skip the instrumented second run")
     args = ap.parse_args()
     task = load_task(args.task)
-    t0 = time.perf_counter()
-    r = run_task(task, controller=args.controller, metrics=False)
-    wall = time.perf_counter() - t0
+    r, wall, t = _run(task, args.controller, split=False)
+    peak_rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     for s in r.steps:
         print(f"{s.name:16s} {s.reason.value:16s} {s.t_end - s.t_start:6.1f} s sim  planning {s.plan_time_s:5.2f} s")
-    cycles = len(r.log["t"])
-    print(json.dumps({"controller": r.controller, "success": r.success, "sim_time_s": round(r.sim_time_s, 3),
-                      "wall_time_s": round(wall, 3), "rtf": round(r.sim_time_s / wall, 2),
-                      "plan_time_s": round(r.plan_time_s, 3),
-                      "us_per_cycle_excluding_planning": round((wall - r.plan_time_s) / cycles * 1e6, 1)}))
+    cycles = round(r.sim_time_s / task.sim.time_step)
+    us_cycle = (wall - r.plan_time_s) / cycles * 1e6
+    us_physics = t["physics"] / cycles * 1e6
+    out = {"controller": r.controller, "success": r.success, "sim_time_s": round(r.sim_time_s, 3),
+           "wall_time_s": round(wall, 3), "rtf": round(r.sim_time_s / wall, 2), "plan_time_s": round(r.plan_time_s, 3),
+           "cycles": cycles, "us_per_cycle": round(us_cycle, 1), "us_physics_per_cycle": round(us_physics, 1),
+           "us_overhead_per_cycle": round(us_cycle - us_physics, 1), "peak_rss_mb": round(peak_rss_mb, 1)}
+    print(f"whole cycle {us_cycle:.1f} µs = physics {us_physics:.1f} µs + overhead {us_cycle - us_physics:.1f} µs; "
+          f"planning {r.plan_time_s:.2f} s; RTF {out['rtf']:.2f}; peak RSS {peak_rss_mb:.0f} MB")
+    if not args.no_split:
+        r2, wall2, t2 = _run(task, args.controller, split=True)
+        n = round(r2.sim_time_s / task.sim.time_step)
+        us = {k: v / n * 1e6 for k, v in t2.items()}
+        parts = {
+            "physics": us["physics"],
+            "plant": us["plant_and_physics"] - us["physics"],
+            "state_read": us["state_read"],
+            "encoders": us["encoders"],
+            "control_law": us["control_law"],
+            "monitors_and_checks": us["monitors"],
+        }
+        parts["logging_and_loop"] = us["loop"] - sum(parts.values())
+        print("split (instrumented run, µs per cycle): " + ", ".join(f"{k} {v:.1f}" for k, v in parts.items()))
+        out["split_us_per_cycle"] = {k: round(v, 1) for k, v in parts.items()}
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":

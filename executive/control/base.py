@@ -56,6 +56,7 @@ class Controller(ABC):
         saturation_count: control cycles in which at least one joint hit its limit since ``reset``.
         calls: control cycles since ``reset``.
         saturated: (6,) bool, which joints' command exceeded (was clipped to) the limit in the last cycle.
+        clipped: whether any joint was clipped in the last cycle.
     """
 
     name: ClassVar[str]
@@ -70,6 +71,7 @@ class Controller(ABC):
         self.limit = np.asarray(limits, dtype=float).reshape(6).copy()
         self._lo = -self.limit
         self.saturated = np.zeros(6, dtype=bool)
+        self.clipped = False  #: any joint clipped in the last cycle
         self.saturation_count = 0
         self.calls = 0
 
@@ -77,6 +79,7 @@ class Controller(ABC):
     def reset(self) -> None:
         """Before each run: clear the law's state and the saturation counter."""
         self.saturated[:] = False
+        self.clipped = False
         self.saturation_count = 0
         self.calls = 0
         self._reset()
@@ -97,7 +100,8 @@ class Controller(ABC):
         tau = _clip(u, self._lo, self.limit)  # a new array: the caller may keep it
         _ne(tau, u, self.saturated)  # clipped ⇔ |U| > limit
         self.calls += 1
-        if self.saturated.tobytes() != _NO_SAT:
+        self.clipped = self.saturated.tobytes() != _NO_SAT
+        if self.clipped:
             self.saturation_count += 1
         return tau
 

@@ -7,7 +7,8 @@ are tuned on the very loop the task runs. One cycle ``k`` (at t_k = k·dt, one p
 1. read the true joint state (q, q̇) from the world;
 2. the plant's encoders measure it (noise);
 3. the control law computes the torque from the measurement and the reference sample k;
-4. the cycle is recorded in the :class:`Log` (true state, reference, commanded torque);
+4. the cycle is recorded in the :class:`Log` (true state and commanded torque; the reference
+   and the cycle's time are known in advance and written once the motion ends);
 5. ``check`` — the caller's per-cycle observer: the safety monitors, a step's own check, a
    deadline — may end the motion with an :class:`~executive.outcome.Outcome`;
 6. the plant actuates the torque (delay, pushes, payload) and the world steps;
@@ -133,19 +134,28 @@ class ControlLoop:
         dt = traj.dt
         n = len(traj)
         log.reserve(n)
-        L_t, L_q, L_qd, L_qr, L_qdr, L_tau = log.t, log.q, log.qd, log.q_ref, log.qd_ref, log.tau
-        i = log.n
+        L_q, L_qd, L_tau = log.q, log.qd, log.tau
+        i0 = log.n
+        t0 = world.time
+        ended = None
         for k in range(n):
             q, qd = state()
             qm, qdm = measure(q, qd)
             tau = law(qm, qdm, q_r[k], qd_r[k], qdd_r[k], dt)
-            L_t[i], L_q[i], L_qd[i], L_qr[i], L_qdr[i], L_tau[i] = world.time, q, qd, q_r[k], qd_r[k], tau
-            i += 1
-            log.n = i
+            i = i0 + k
+            L_q[i], L_qd[i], L_tau[i] = q, qd, tau
+            log.n = i + 1
             trip = check(q, q_r[k]) if check is not None else None
             if trip is not None:
-                return Ended(trip, k + 1, q.copy())  # hold where the arm is, under control
+                ended = Ended(trip, k + 1, q.copy())  # hold where the arm is, under control
+                break
             actuate(tau)
             if until is not None and until():
-                return Ended(Outcome.ok(), k + 1, q_r[k].copy())
-        return Ended(Outcome.ok(), n, q_r[-1].copy())
+                ended = Ended(Outcome.ok(), k + 1, q_r[k].copy())
+                break
+        if ended is None:
+            ended = Ended(Outcome.ok(), n, q_r[-1].copy())
+        m = ended.cycles  # what the reference asked of these cycles, and when they ran: known, written at once
+        log.t[i0:i0 + m] = t0 + dt * np.arange(m)
+        log.q_ref[i0:i0 + m], log.qd_ref[i0:i0 + m] = q_r[:m], qd_r[:m]
+        return ended

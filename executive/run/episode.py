@@ -279,20 +279,22 @@ class Episode:
         ``monitored=False`` still samples and logs the vessel but lets no limit end the
         motion: the hold after an abort, which must go on whatever tripped.
         """
-        world, ctrl, mon, log = self.world, self.controller, self.monitor, self.log
+        world, mon, log = self.world, self.monitor, self.log
+        log.reserve(len(traj))  # before binding the arrays below: reserving may reallocate them
         mon.reset_motion()
-        saturated = ctrl.saturated
+        ctrl = self.controller
+        sample, limits, holding, deadline = mon.sample, mon.check, self.vessel_in_hand, self.step_deadline
+        axes, accs, glass, grip = log.vessel_axis, log.vessel_acc, log.glass_force, log.grip_force
 
         def cycle(q: np.ndarray, q_ref: np.ndarray) -> Outcome | None:
-            s = mon.sample()
+            s = sample()
             i = log.n - 1  # the row the loop just recorded
-            log.vessel_axis[i], log.vessel_acc[i] = s.axis, s.acceleration
-            log.glass_force[i], log.grip_force[i] = s.glass_force, s.grip_force
-            trip = mon.check(s, q, q_ref, bool(saturated.any()), self.vessel_in_hand) if monitored else None
+            axes[i], accs[i], glass[i], grip[i] = s.axis, s.acceleration, s.glass_force, s.grip_force
+            trip = limits(s, q, q_ref, ctrl.clipped, holding) if monitored else None
             if trip is None and check is not None:
                 trip = check(self, s)
-            if trip is None and world.time > self.step_deadline:
-                trip = Outcome.fail(Reason.TIMEOUT, f"step {self.step_name} exceeded its time limit at t = {world.time:.2f} s")
+            if trip is None and s.t > deadline:
+                trip = Outcome.fail(Reason.TIMEOUT, f"step {self.step_name} exceeded its time limit at t = {s.t:.2f} s")
             return trip
 
         ended = self.loop.run(traj, check=cycle, until=until)

@@ -42,11 +42,11 @@ class Sample:
     t: float
     tilt: float  #: rad
     liquid_tilt: float  #: rad
-    acceleration: np.ndarray  #: filtered, m/s², (3,)
+    acceleration: tuple[float, float, float]  #: filtered, m/s²
     glass_force: float  #: N, from anything but the pads
     grip_force: float  #: N, the larger pad force
     pads_in_contact: int  #: 0, 1 or 2
-    axis: np.ndarray  #: vessel axis in the world, (3,)
+    axis: tuple[float, float, float]  #: vessel axis in the world (unit)
 
 
 class SafetyMonitor:
@@ -70,6 +70,7 @@ class SafetyMonitor:
         self._a = [0.0, 0.0, 0.0]
         self._sat_cycles = 0
         self._sat_limit = max(1, int(round(spec.saturation_time / dt)))
+        self._e = np.empty(6)
 
     def reset_motion(self) -> None:
         """Forget the saturation run (a new motion starts); the acceleration filter keeps its state."""
@@ -80,9 +81,11 @@ class SafetyMonitor:
         w = self.world
         axis, v = w.axis_and_velocity("vessel")
         a = self._a
-        if self._v_prev is not None:
-            k, inv_dt, vp = self._alpha, 1.0 / w.dt, self._v_prev
-            a = [a[i] + k * ((v[i] - vp[i]) * inv_dt - a[i]) for i in range(3)]
+        vp = self._v_prev
+        if vp is not None:  # first-order low-pass of the backward-difference acceleration
+            k, inv_dt = self._alpha, 1.0 / w.dt
+            a = (a[0] + k * ((v[0] - vp[0]) * inv_dt - a[0]), a[1] + k * ((v[1] - vp[1]) * inv_dt - a[1]),
+                 a[2] + k * ((v[2] - vp[2]) * inv_dt - a[2]))
             self._a = a
         self._v_prev = v
         ax, ay, az = axis
@@ -90,16 +93,8 @@ class SafetyMonitor:
         gx, gy, gz = a[0], a[1], a[2] + self.gravity  # the liquid's "up": opposite the apparent gravity g − a
         n = math.sqrt(gx * gx + gy * gy + gz * gz)
         liquid = math.acos(max(-1.0, min(1.0, (ax * gx + ay * gy + az * gz) / n))) if n > 1e-9 else math.pi
-        glass, left, right = 0.0, 0.0, 0.0
-        for body, link, f in w.normal_forces("vessel"):
-            if body == "robot" and link == _PADS[0]:
-                left += f
-            elif body == "robot" and link == _PADS[1]:
-                right += f
-            else:
-                glass += f
-        return Sample(w.time, tilt, liquid, np.array(a), glass, max(left, right), (left > 0.5) + (right > 0.5),
-                      np.array(axis))
+        (left, right), glass = w.contact_split("vessel", "robot", _PADS)
+        return Sample(w.time, tilt, liquid, tuple(a), glass, max(left, right), (left > 0.5) + (right > 0.5), axis)
 
     def check(self, s: Sample, q: np.ndarray, q_ref: np.ndarray, saturated: bool, holding: bool) -> Outcome | None:
         """The first limit this cycle breaks, or ``None``.
@@ -109,11 +104,13 @@ class SafetyMonitor:
         in the first milliseconds is not taken for sloshing.
         """
         sp = self.spec
-        if not np.isfinite(q).all():
-            return Outcome.fail(Reason.NUMERICAL_FAULT, f"non-finite joint state at t = {s.t:.3f} s")
-        err = float(np.max(np.abs(q - q_ref)))
-        if err > sp.tracking_error:
-            j = int(np.argmax(np.abs(q - q_ref)))
+        np.subtract(q, q_ref, self._e)
+        e = self._e.tolist()  # a Python max over six floats is cheaper than a numpy reduction
+        err = max(max(e), -min(e))
+        if not err <= sp.tracking_error:  # also NaN
+            if not math.isfinite(err):
+                return Outcome.fail(Reason.NUMERICAL_FAULT, f"non-finite joint state at t = {s.t:.3f} s")
+            j = max(range(6), key=lambda i: abs(e[i]))
             return Outcome.fail(Reason.TRACKING_ERROR, f"joint {j + 1} tracking error {err:.4f} rad > "
                                 f"{sp.tracking_error:.4f} rad at t = {s.t:.3f} s", tracking_error=err)
         self._sat_cycles = self._sat_cycles + 1 if saturated else 0
@@ -126,7 +123,7 @@ class SafetyMonitor:
         if holding and s.liquid_tilt > self.spill:
             return Outcome.fail(Reason.SPILL_RISK, f"liquid surface tilt {math.degrees(s.liquid_tilt):.1f}° > "
                                 f"{sp.spill_tilt_deg:.1f}° at t = {s.t:.2f} s (vessel tilt "
-                                f"{math.degrees(s.tilt):.1f}°, |a| {np.linalg.norm(s.acceleration):.2f} m/s²)",
+                                f"{math.degrees(s.tilt):.1f}°, |a| {math.hypot(*s.acceleration):.2f} m/s²)",
                                 liquid_tilt_deg=math.degrees(s.liquid_tilt))
         if s.glass_force > sp.glass_force:
             return Outcome.fail(Reason.GLASS_OVERLOAD, f"contact force on the glass {s.glass_force:.1f} N > "

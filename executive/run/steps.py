@@ -135,7 +135,7 @@ def _sash_follows() -> Callable[[Episode, Sample], Outcome | None]:
         if abs(f) > lim:
             return Outcome.fail(Reason.WINDOW_STUCK, f"handle force {abs(f):.1f} N > {lim:.1f} N with the sash at "
                                 f"{opening * 1e3:.0f} mm at t = {s.t:.2f} s", handle_force_n=abs(f))
-        hand = ep.world.tcp_pose()[0][2] - ep.layout.handle_closed_W[2]
+        hand = ep.world.tcp_position()[2] - ep.layout.handle_closed_W[2]
         if abs(hand - opening) > SASH_FOLLOW:
             return Outcome.fail(Reason.WINDOW_STUCK, f"sash at {opening * 1e3:.0f} mm lags the hand at {hand * 1e3:.0f} mm "
                                 f"(> {SASH_FOLLOW * 1e3:.0f} mm) at t = {s.t:.2f} s")

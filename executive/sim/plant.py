@@ -31,6 +31,7 @@ from executive.task.control import PlantSpec
 __all__ = ["Plant"]
 
 _TCP = TCP_FRAME
+_NOISE_BLOCK = 1024  #: cycles of encoder noise drawn at a time (one generator call per second of control)
 
 
 class Plant:
@@ -52,15 +53,24 @@ class Plant:
             world.set_joint_friction(np.array(spec.viscous), np.array(spec.coulomb))
         self.dt = world.dt
         self._d = spec.delay_cycles
-        self._buf = np.zeros((max(self._d, 1), 6))
+        self._buf: list[np.ndarray] = []  # the commands in flight, a ring of delay_cycles entries
         self._i = 0
-        self._primed = False
         self._m = spec.payload_mass
         self._com = np.array(spec.payload_com_tcp)
         self._g = np.array([0.0, 0.0, -world.sim.gravity])
         self._hist: list[np.ndarray] = []
         self._pulses = tuple((p.t, p.t + p.duration, np.array(p.force)) for p in spec.pulses)
         self._qn, self._vn = spec.encoder_noise, spec.velocity_noise
+        self._noisy = self._qn > 0.0 or self._vn > 0.0
+        self._nq = self._nv = np.empty((0, 6))  # pre-drawn noise, one row per cycle
+        self._k = 0
+
+    def _draw(self) -> None:
+        """The next block of encoder noise: rows k = cycles, 12 standard normals each (q then q̇), as
+        one draw of 12 per cycle would give them, scaled."""
+        n = self.rng.standard_normal((_NOISE_BLOCK, 12))
+        self._nq, self._nv = self._qn * n[:, :6], self._vn * n[:, 6:]
+        self._k = 0
 
     def model_payload(self) -> Payload | None:
         """The payload the controller's model should hold (``None``: it believes the gripper is empty)."""
@@ -76,27 +86,32 @@ class Plant:
 
     def measure(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """What the encoders report for the true state ``(q, q̇)``: plus noise (new arrays)."""
-        if self._qn > 0.0 or self._vn > 0.0:
-            n = self.rng.standard_normal(12)  # one draw per cycle, q then q̇
-            return q + self._qn * n[:6], qd + self._vn * n[6:]
-        return q, qd
+        if not self._noisy:
+            return q, qd
+        k = self._k
+        if k == len(self._nq):
+            self._draw()
+            k = 0
+        self._k = k + 1
+        return q + self._nq[k], qd + self._nv[k]
 
     def actuate(self, tau: np.ndarray) -> None:
         """Send a torque command (N·m, (6,)); it reaches the joints after the delay; step the world."""
         w = self.world
         if self._d:
-            if not self._primed:
-                self._buf[:] = tau
-                self._primed = True
-            applied = self._buf[self._i].copy()
-            self._buf[self._i] = tau
-            self._i = (self._i + 1) % self._d
+            buf = self._buf
+            if not buf:
+                buf += [tau] * self._d  # until the first command arrives, it is held
+            i = self._i
+            applied, buf[i] = buf[i], tau
+            self._i = (i + 1) % self._d
         else:
             applied = tau
-        t = w.time
-        for t0, t1, f in self._pulses:
-            if t0 <= t < t1:
-                w.apply_external_force("robot", _TCP, f)
+        if self._pulses:
+            t = w.time
+            for t0, t1, f in self._pulses:
+                if t0 <= t < t1:
+                    w.apply_external_force("robot", _TCP, f)
         if self._m > 0.0:
             p, R = w.tcp_pose()
             c = p + R @ self._com

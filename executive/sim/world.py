@@ -54,6 +54,28 @@ def _import_pybullet():
 
 pb = _import_pybullet()
 
+
+def _check_display() -> None:
+    """PyBullet's GUI ends the whole process (exit 1, C output on stdout) when it cannot reach the
+    X server, so the display is opened here first, through Xlib, and refused with one line."""
+    import ctypes
+    import ctypes.util
+
+    name = os.environ.get("DISPLAY")
+    if not name:
+        raise SimulatorError("--gui needs a display (DISPLAY is not set); run without --gui for headless DIRECT mode")
+    lib = ctypes.util.find_library("X11")
+    if lib is None:
+        raise SimulatorError(f"--gui: no Xlib on this machine to open the display {name!r}; run without --gui")
+    x11 = ctypes.CDLL(lib)
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    handle = x11.XOpenDisplay(name.encode())
+    if not handle:
+        raise SimulatorError(f"--gui: cannot open the X display {name!r}; run without --gui for headless DIRECT mode")
+    x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    x11.XCloseDisplay(handle)
+
 from executive.errors import SimulatorError
 from executive.robot import ARM_JOINTS, FINGER_JOINTS, FINGER_OPEN, TCP_FRAME, TORQUE_LIMITS
 from executive.sim.image import write_png
@@ -63,6 +85,7 @@ from executive.task.scene import SimSpec
 __all__ = ["Contact", "World"]
 
 _ORIGIN = (0.0, 0.0, 0.0)
+_clip = getattr(getattr(np, "_core", np).umath, "clip", None) or np.clip  # positional-out clip: ≈ 0.25 µs on (6,)
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,8 +118,8 @@ class World:
         self.layout = layout
         self.sim = sim
         self.gui = gui
-        if gui and not connect_direct and not os.environ.get("DISPLAY"):
-            raise SimulatorError("--gui needs a display (DISPLAY is not set); run without --gui for headless DIRECT mode")
+        if gui and not connect_direct:
+            _check_display()
         mode = pb.GUI if gui and not connect_direct else pb.DIRECT
         self._c = pb.connect(mode)
         if self._c < 0:
@@ -159,14 +182,17 @@ class World:
                 p.changeDynamics(uid, link, linearDamping=0.0, angularDamping=0.0)
 
         self._tau_limit = np.array(TORQUE_LIMITS)
+        self._tau_low = -self._tau_limit
         self._viscous = np.zeros(6)
         self._coulomb = np.zeros(6)
         self._has_friction = False
+        self._fbuf, self._vbuf = np.empty(6), np.empty(6)
         self._steps = 0  #: physics steps taken since the clock started
         self._qd, self._qd_step = np.zeros(6), -1  # the last arm_state() read and the step it belongs to
-        self._ext: list[tuple[int, int, np.ndarray, np.ndarray]] = []
+        self._ext: list[tuple[int, int, list[float], list[float]]] = []
+        self._cmd = np.zeros(6)
+        self._split: dict[tuple[str, tuple[str, ...]], dict[int, int]] = {}
         self.last_tau = np.zeros(6)  #: torque actually applied in the last step (after saturation), N·m
-        self.saturated = np.zeros(6, dtype=bool)  #: which joints saturated in the last step
 
         # The Hand-E's fingers are one rack-and-pinion: couple them (equal travel) as the
         # hardware does. This is the gripper's own mechanism, not a constraint on the vessel.
@@ -293,7 +319,7 @@ class World:
         li = self._links[body][link]
         if point_W is None:
             point_W = self.link_pose(body, link)[0]
-        self._ext.append((uid, li, np.asarray(force_W, float), np.asarray(point_W, float)))
+        self._ext.append((uid, li, [float(v) for v in force_W], [float(v) for v in point_W]))
 
     # ------------------------------------------------------------------ actuation
     def set_gripper(self, opening: float, force: float | None = None) -> None:
@@ -308,31 +334,44 @@ class World:
             self._p.setJointMotorControl2(self.robot, j, pb.POSITION_CONTROL, targetPosition=target, force=f,
                                           maxVelocity=self.finger_speed, positionGain=0.05)
 
+    @property
+    def saturated(self) -> np.ndarray:
+        """Which joints' last command reached the torque limit, (6,) bool."""
+        return np.abs(self._cmd) >= self._tau_limit
+
     def step(self, tau: np.ndarray) -> None:
-        """Apply arm torques (N·m, (6,), saturated at the UR5e limits) and advance one time step."""
+        """Apply arm torques (N·m, (6,), saturated at the UR5e limits) and advance one time step.
+
+        Runs every control cycle: small-array numpy ufuncs with output buffers and plain
+        PyBullet calls with the client id (a reduction or a wrapper costs more than the maths).
+        """
         if self._wall0 is None:
             self._wall0 = _time.perf_counter()
         self._started = True
-        tau = np.asarray(tau, dtype=float)
-        if not np.isfinite(tau).all():
-            raise SimulatorError(f"non-finite torque command {tau}")
-        applied = np.clip(tau, -self._tau_limit, self._tau_limit)
-        self.saturated = np.abs(tau) >= self._tau_limit
-        self.last_tau = applied
+        cmd = tau if type(tau) is np.ndarray else np.asarray(tau, dtype=float)
+        if not math.isfinite(sum(cmd.tolist())):  # NaN or ±inf in any joint
+            raise SimulatorError(f"non-finite torque command {cmd}")
+        self._cmd = cmd
+        applied = self.last_tau = _clip(cmd, self._tau_low, self._tau_limit)  # a new array
         cid = self._c
-        if self._has_friction:
-            # this cycle's velocities: arm_state() has usually read them already
+        if self._has_friction:  # the plant's joint friction, from this cycle's velocities (arm_state read them)
             qd = self._qd if self._qd_step == self._steps else self.arm_state()[1]
-            applied = applied - self._viscous * qd - self._coulomb * np.tanh(qd / 1e-3)
-        # hot path (1 kHz): plain PyBullet calls with the client id, no wrapper
+            f, v = self._fbuf, self._vbuf
+            np.multiply(qd, 1e3, f)  # tanh(q̇ / 1 mrad/s): Coulomb friction smoothed over ±1 mrad/s
+            np.tanh(f, f)
+            np.multiply(f, self._coulomb, f)
+            np.multiply(qd, self._viscous, v)
+            np.add(f, v, f)
+            applied = applied - f
         pb.setJointMotorControlArray(self.robot, self.arm, pb.TORQUE_CONTROL, forces=applied.tolist(), physicsClientId=cid)
         pb.applyExternalForce(self.station, self._sash, self._counterweight_vec, _ORIGIN, pb.LINK_FRAME, physicsClientId=cid)
-        for uid, li, f, x in self._ext:
-            pb.applyExternalForce(uid, li, f.tolist(), x.tolist(), pb.WORLD_FRAME, physicsClientId=cid)
-        self._ext.clear()
+        if self._ext:
+            for uid, li, fw, xw in self._ext:
+                pb.applyExternalForce(uid, li, fw, xw, pb.WORLD_FRAME, physicsClientId=cid)
+            self._ext.clear()
         pb.stepSimulation(physicsClientId=cid)
         self._steps += 1
-        self._t += self.dt
+        self._t = self._steps * self.dt
         if self.gui:
             lag = self._wall0 + self._t - _time.perf_counter()
             if lag > 0:
@@ -340,10 +379,10 @@ class World:
 
     # ------------------------------------------------------------------ sensing
     def arm_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Joint positions (rad) and velocities (rad/s), each (6,)."""
-        s = pb.getJointStates(self.robot, self.arm, physicsClientId=self._c)
-        self._qd, self._qd_step = np.array([x[1] for x in s]), self._steps
-        return np.array([x[0] for x in s]), self._qd
+        """Joint positions (rad) and velocities (rad/s), each (6,) (new arrays)."""
+        a, b, c, d, e, f = pb.getJointStates(self.robot, self.arm, physicsClientId=self._c)
+        self._qd, self._qd_step = np.array((a[1], b[1], c[1], d[1], e[1], f[1])), self._steps
+        return np.array((a[0], b[0], c[0], d[0], e[0], f[0])), self._qd
 
     def finger_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Finger positions (m, 0 closed … 0.025 open) and their servo forces (N), each (2,)."""
@@ -359,6 +398,10 @@ class World:
             st = self._p.getLinkState(uid, li, computeForwardKinematics=True)
             pos, quat = st[4], st[5]
         return np.array(pos), np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
+
+    def tcp_position(self) -> tuple[float, float, float]:
+        """TCP position in the world (m), as floats: the per-cycle read where orientation is not needed."""
+        return pb.getLinkState(self.robot, self.tcp, computeForwardKinematics=True, physicsClientId=self._c)[4]
 
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """TCP position (3,) and rotation (3, 3) in the world frame."""
@@ -418,6 +461,25 @@ class World:
                 fy += n * c[7][1] - f1 * d1[1] - f2 * d2[1]
                 fz += n * c[7][2] - f1 * d1[2] - f2 * d2[2]
         return fx, fy, fz
+
+    def contact_split(self, body_a: str, body_b: str, links_b: tuple[str, ...]) -> tuple[list[float], float]:
+        """Normal contact force (N) on ``body_a`` from each of ``body_b``'s ``links_b``, and from everything else.
+
+        The monitors' per-cycle read (one ``getContactPoints``; touching points only).
+        """
+        ub = self._ids[body_b]
+        index = self._split.get((body_b, links_b))
+        if index is None:
+            index = self._split[(body_b, links_b)] = {self._links[body_b][n]: k for k, n in enumerate(links_b)}
+        per, rest = [0.0] * len(links_b), 0.0
+        for c in pb.getContactPoints(bodyA=self._ids[body_a], physicsClientId=self._c):
+            if c[8] <= 0.0:
+                k = index.get(c[4]) if c[2] == ub else None
+                if k is None:
+                    rest += c[9]
+                else:
+                    per[k] += c[9]
+        return per, rest
 
     def normal_forces(self, body_a: str) -> list[tuple[str, str, float]]:
         """Touching contacts of ``body_a`` as (other body, other link, normal force N): the monitors' cheap read."""
