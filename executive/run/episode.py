@@ -34,6 +34,7 @@ from executive.control import from_spec
 from executive.control.base import Controller
 from executive.control.loop import ControlLoop, Log
 from executive.motion import CollisionChecker, Planner, cartesian_path, smooth, solve_ik
+from executive.motion.carry import UprightPlanner
 from executive.motion.collision import Attached
 from executive.motion.linear import line_trajectory
 from executive.motion.poses import GraspGeometry
@@ -206,10 +207,12 @@ class Episode:
     def carry(self, X_goal: np.ndarray, *, check: CycleCheck | None = None) -> Outcome:
         """Move the held, open vessel to ``X_goal`` keeping it upright all the way.
 
-        A joint-space RRT* path turns the wrist between its ends, and the tool's orientation
-        with it: with an open beaker of liquid that is a spill. So a carry is made of
-        straight TCP lines at the goal's (upright) orientation: directly, or over a raised
-        midpoint when the direct line collides or leaves the workspace.
+        A plain joint-space RRT* path turns the wrist between its ends, and the tool's
+        orientation with it: with an open beaker of liquid that is a spill. So a carry is first
+        tried as straight TCP lines at the goal's (upright) orientation — directly, or over a
+        raised midpoint — and when both are blocked, planned by RRT* inside the arm's upright
+        slice of the joint space (:mod:`executive.motion.carry`: every edge keeps the vessel
+        upright, yaw free), timed chord by chord.
         """
         c = self.task.cartesian
         out = self._carry_lines([X_goal], check)
@@ -223,7 +226,18 @@ class Episode:
         out = self._carry_lines([X_up0, X_up1, X_goal], check)
         if out is not None:
             return out
-        return self._carry_failure
+        lines = self._carry_failure
+        t0 = time.perf_counter()
+        planner = UprightPlanner(self.checker(), self.kin, planning=self.task.planning, smoothing=self.task.smoothing,
+                                 cartesian=c, seed=_seed(self.streams.planner))
+        out, traj = planner.plan(self.q_hold, X_goal, dt=self.dt)
+        self.plan_time += time.perf_counter() - t0
+        if traj is None:
+            return Outcome.fail(out.reason, f"straight carry: {lines.detail}; upright RRT*: {out.detail}", **out.metrics)
+        done = self.execute(traj, check=check)
+        if done.success:
+            done = self.hold(c.settle, check=check)
+        return Outcome.ok(out.detail, **out.metrics) if done.success else done
 
     def _carry_lines(self, goals: list[np.ndarray], check: CycleCheck | None) -> Outcome | None:
         """Validate every line first (nothing moves unless all are feasible), then run them."""
