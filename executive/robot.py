@@ -30,6 +30,7 @@ __all__ = [
     "TCP_FRAME",
     "FLANGE_FRAME",
     "BASE_FRAME",
+    "FT_JOINT",
     "POSITION_LIMITS",
     "VELOCITY_LIMITS",
     "TORQUE_LIMITS",
@@ -59,6 +60,8 @@ TCP_FRAME = "hande_tcp"
 FLANGE_FRAME = "tool0"
 #: UR's ROS base frame.
 BASE_FRAME = "base_link"
+#: The joint between the flange and the gripper: the wrist force/torque sensor measures across it.
+FT_JOINT = "tool0-hande_coupler"
 
 #: Joint position limits (rad), symmetric: ±2π, the elbow ±π (the URDF's choice against self-collision).
 POSITION_LIMITS: tuple[float, ...] = (2 * math.pi, 2 * math.pi, math.pi, 2 * math.pi, 2 * math.pi, 2 * math.pi)

@@ -40,7 +40,8 @@ from executive.motion.linear import line_trajectory
 from executive.motion.poses import GraspGeometry
 from executive.motion.trajectory import Trajectory
 from executive.outcome import Outcome, Reason
-from executive.run.monitors import Sample, SafetyMonitor
+from executive.robot import FINGER_LINKS
+from executive.run.monitors import Expected, Sample, SafetyMonitor
 from executive.sim.model import ArmModel
 from executive.sim.plant import Plant
 from executive.sim.scene import SceneLayout, build_scene
@@ -51,6 +52,9 @@ __all__ = ["Episode", "CycleCheck", "Streams"]
 
 #: A motion's own per-cycle check: given the monitor's sample, an outcome ends the motion.
 CycleCheck = Callable[["Episode", Sample], Outcome | None]
+#: Opening or closing, with the arm still, the fingers touch what they grip or release (the handle, the
+#: vessel) and a vessel in them touches what it stands on: expected.
+_FINGERS_ON_ANYTHING: Expected = (*((f, "") for f in FINGER_LINKS), ("held", ""))
 
 
 @dataclass(frozen=True, slots=True)
@@ -178,11 +182,22 @@ class Episode:
         return self.execute(traj, check=check)
 
     def line(self, X_goal: np.ndarray, *, allowed: tuple[tuple[str, str], ...] = (), check: CycleCheck | None = None,
-             speed: float | None = None, collision_check: bool = True) -> Outcome:
-        """Move the TCP along a straight line to ``X_goal`` (orientation by slerp)."""
+             speed: float | None = None, collision_check: bool = True, expect: Expected = ()) -> Outcome:
+        """Move the TCP along a straight line to ``X_goal`` (orientation by slerp).
+
+        A held vessel standing on its support at the start (the lift off the station floor or
+        out of the socket) may leave that contact: the pairs of the held vessel the planner's
+        model finds in contact at the start are allowed, and the monitors expect the vessel
+        on that support; every other pair is checked. ``expect`` adds contacts the motion may
+        make (the held vessel on its support at the end of a set-down).
+        """
         c = self.task.cartesian
         t0 = time.perf_counter()
-        checker = self.checker(allowed=allowed) if collision_check else None
+        checker, resting = None, ()
+        if self.vessel_in_hand:  # what the held vessel stands on at the start (a lift leaves it)
+            resting = tuple(p for p in self.checker(allowed=allowed).colliding_pairs(self.q_hold) if "held" in p)
+        if collision_check:
+            checker = self.checker(allowed=allowed + resting)
         out, path = cartesian_path(self.kin, self.q_hold, X_goal, checker=checker, cfg=self.task.planning.ik)
         if not out.success:
             self.plan_time += time.perf_counter() - t0
@@ -192,17 +207,20 @@ class Episode:
         self.plan_time += time.perf_counter() - t0
         if traj is None:
             return out
-        return self.execute(traj, check=check)
+        physical = tuple(("held", b.split("#")[0].split(".")[0]) for a, b in resting if a == "held")
+        return self.execute(traj, check=check, expect=allowed + expect + physical)
 
     def back_off(self, X_goal: np.ndarray) -> Outcome:
         """A straight line out of wherever a failed attempt left the arm.
 
         Collision-checked like any line, except for the pairs the planner's model finds in
         contact at the start (fingers on the handle, around the vessel, against the glass):
-        the back-off may leave the contacts it starts in, never make a new one.
+        the back-off may leave the contacts it starts in, never make a new one. Physically the
+        contacts it starts in are expected too (the monitor then ignores them while it leaves).
         """
         touching = tuple(self.checker().colliding_pairs(self.q_hold))
-        return self.line(X_goal, allowed=touching)
+        robot_side = tuple((a.rsplit("_", 1)[0], b.split("#")[0]) for a, b in touching)
+        return self.line(X_goal, allowed=touching, expect=robot_side)
 
     def carry(self, X_goal: np.ndarray, *, check: CycleCheck | None = None) -> Outcome:
         """Move the held, open vessel to ``X_goal`` keeping it upright all the way.
@@ -266,10 +284,10 @@ class Episode:
         return self.hold(c.settle, check=check)
 
     def hold(self, seconds: float, *, check: CycleCheck | None = None,
-             until: Callable[[], bool] | None = None, monitored: bool = True) -> Outcome:
+             until: Callable[[], bool] | None = None, monitored: bool = True, expect: Expected = ()) -> Outcome:
         """Stay at the last reference for ``seconds`` (or until ``until`` holds)."""
         return self.execute(Trajectory.hold(self.q_hold, seconds, self.dt), check=check, until=until,
-                            monitored=monitored)
+                            monitored=monitored, expect=expect)
 
     def gripper(self, opening: float, *, check: CycleCheck | None = None, timeout: float = 1.5) -> Outcome:
         """Command the fingers (m per finger; 0 closes with the grip force) and wait until they stop."""
@@ -281,21 +299,24 @@ class Episode:
             hist.append(d)
             return len(hist) > 60 and abs(hist[-1] - hist[-50]) < 5e-5
 
-        out = self.hold(timeout, check=check, until=stopped)
+        out = self.hold(timeout, check=check, until=stopped, expect=_FINGERS_ON_ANYTHING)
         if not out.success:
             return out
-        return self.hold(0.15, check=check)  # let the squeeze (or the release) settle
+        return self.hold(0.15, check=check, expect=_FINGERS_ON_ANYTHING)  # let the squeeze (or the release) settle
 
     def execute(self, traj: Trajectory, *, check: CycleCheck | None = None,
-                until: Callable[[], bool] | None = None, monitored: bool = True) -> Outcome:
+                until: Callable[[], bool] | None = None, monitored: bool = True, expect: Expected = ()) -> Outcome:
         """Track a sampled joint trajectory on the one control loop; every cycle runs the monitors and ``check``.
 
-        ``monitored=False`` still samples and logs the vessel but lets no limit end the
-        motion: the hold after an abort, which must go on whatever tripped.
+        ``expect`` names the contacts this motion may make (besides the pads on a held vessel);
+        any other contact of the robot or the held vessel is a ``collision``. ``monitored=False``
+        still samples and logs the vessel but lets no limit end the motion: the hold after an
+        abort, which must go on whatever tripped.
         """
         world, mon, log = self.world, self.monitor, self.log
         log.reserve(len(traj))  # before binding the arrays below: reserving may reallocate them
         mon.reset_motion()
+        mon.expect(expect, holding=self.vessel_in_hand)
         ctrl = self.controller
         sample, limits, holding, deadline = mon.sample, mon.check, self.vessel_in_hand, self.step_deadline
         axes, accs, glass, grip = log.vessel_axis, log.vessel_acc, log.glass_force, log.grip_force

@@ -13,6 +13,11 @@ What is measured, and how:
   something a liquid follows). Equals ≈ tilt + atan(|a_lat| / (g + a_z)) for small tilts;
 * glass force — the normal contact force on the vessel from everything except the pads;
 * grip force — the larger of the two pads' normal forces on the vessel;
+* unplanned contact — any contact of the robot (any link) or of the held vessel with anything
+  the current motion does not expect (:meth:`SafetyMonitor.expect`), above
+  ``UNPLANNED_CONTACT_FORCE``: the pads on the held vessel are always expected; a motion adds
+  the rest (the fingers on the handle while moving the sash, around the free vessel while
+  approaching it, the held vessel on its support while setting it down or lifting it);
 * tracking error — max |q − q_d| over the joints;
 * torque saturation — the controller's output clipped continuously for longer than allowed;
 * numerical faults — NaN/Inf in the measured state.
@@ -33,6 +38,12 @@ from executive.task.spec import SafetySpec
 __all__ = ["Sample", "SafetyMonitor"]
 
 _PADS = FINGER_LINKS
+_PAD_NAMES = tuple(f"robot.{p}" for p in FINGER_LINKS)
+_VESSEL = "vessel.vessel"
+#: A contact this motion does not expect ends it above this normal force (N): well above the solver's
+#: sub-newton contact noise, well below what would move the vessel or mark the glass.
+UNPLANNED_CONTACT_FORCE = 2.0
+Expected = tuple[tuple[str, str], ...]  #: (robot link or "held" prefix, "body.link" prefix) pairs
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,6 +58,8 @@ class Sample:
     grip_force: float  #: N, the larger pad force
     pads_in_contact: int  #: 0, 1 or 2
     axis: tuple[float, float, float]  #: vessel axis in the world (unit)
+    #: the strongest contact this motion does not expect: (robot link or ``held``, ``body.link``, N, point), if any
+    unplanned: tuple[str, str, float, tuple[float, float, float]] | None = None
 
 
 class SafetyMonitor:
@@ -71,7 +84,24 @@ class SafetyMonitor:
         self._sat_cycles = 0
         self._sat_limit = max(1, int(round(spec.saturation_time / dt)))
         self._e = np.empty(6)
+        self._expected: Expected = ()
+        self.holding = False
 
+    def expect(self, pairs: Expected, *, holding: bool) -> None:
+        """The contacts the next motion may make besides the pads on a held vessel, and whether it holds it.
+
+        A pair ``(a, b)`` matches a contact when the robot link (or ``held``, for the held
+        vessel) starts with ``a`` and the other body's ``body.link`` starts with ``b`` — the
+        planner's ``allowed`` pairs read the same way.
+        """
+        self._expected = tuple(pairs)
+        self.holding = holding
+
+    def _expected_pair(self, a: str, b: str) -> bool:
+        for x, y in self._expected:
+            if a.startswith(x) and b.startswith(y):
+                return True
+        return False
     def reset_motion(self) -> None:
         """Forget the saturation run (a new motion starts); the acceleration filter keeps its state."""
         self._sat_cycles = 0
@@ -93,8 +123,35 @@ class SafetyMonitor:
         gx, gy, gz = a[0], a[1], a[2] + self.gravity  # the liquid's "up": opposite the apparent gravity g − a
         n = math.sqrt(gx * gx + gy * gy + gz * gz)
         liquid = math.acos(max(-1.0, min(1.0, (ax * gx + ay * gy + az * gz) / n))) if n > 1e-9 else math.pi
-        (left, right), glass = w.contact_split("vessel", "robot", _PADS)
-        return Sample(w.time, tilt, liquid, tuple(a), glass, max(left, right), (left > 0.5) + (right > 0.5), axis)
+        left = right = glass = 0.0
+        unplanned = None
+        holding = self.holding
+        for ca, cb, f, pos in w.touching():
+            if cb.startswith("robot.") or (cb == _VESSEL and not ca.startswith("robot.")):
+                ca, cb = cb, ca  # the robot (or else the vessel) first
+            if ca.startswith("robot."):
+                if cb == _VESSEL:
+                    if ca == _PAD_NAMES[0]:
+                        left += f
+                    elif ca == _PAD_NAMES[1]:
+                        right += f
+                    else:
+                        glass += f  # a palm or a finger's side on the glass
+                    if holding and ca in _PAD_NAMES:
+                        continue  # the grasp itself
+                mine, other = ca[6:], ("held" if holding else "vessel") if cb == _VESSEL else cb
+            elif ca == _VESSEL:
+                glass += f
+                if not holding:
+                    continue  # a vessel standing free: its supports are not the robot's contacts
+                mine, other = "held", cb
+            else:
+                continue
+            if f > UNPLANNED_CONTACT_FORCE and not self._expected_pair(mine, other) and (
+                    unplanned is None or f > unplanned[2]):
+                unplanned = (mine, other, f, pos)
+        return Sample(w.time, tilt, liquid, tuple(a), glass, max(left, right), (left > 0.5) + (right > 0.5), axis,
+                      unplanned)
 
     def check(self, s: Sample, q: np.ndarray, q_ref: np.ndarray, saturated: bool, holding: bool) -> Outcome | None:
         """The first limit this cycle breaks, or ``None``.
@@ -117,6 +174,11 @@ class SafetyMonitor:
         if self._sat_cycles >= self._sat_limit:
             return Outcome.fail(Reason.TORQUE_SATURATION, f"torque saturated for {sp.saturation_time:.2f} s "
                                 f"at t = {s.t:.3f} s")
+        if s.unplanned is not None:
+            a, b, f, p = s.unplanned
+            return Outcome.fail(Reason.COLLISION, f"unplanned contact {a} – {b} with {f:.1f} N at ({p[0]:.3f}, {p[1]:.3f}, "
+                                f"{p[2]:.3f}) m, t = {s.t:.2f} s", contact_a=a, contact_b=b, contact_force_n=f,
+                                contact_point=tuple(p))
         if s.tilt > self.max_tilt:
             return Outcome.fail(Reason.SPILL_RISK, f"vessel tilt {math.degrees(s.tilt):.1f}° > "
                                 f"{sp.vessel_tilt_deg:.1f}° at t = {s.t:.2f} s", tilt_deg=math.degrees(s.tilt))

@@ -77,7 +77,7 @@ def _check_display() -> None:
     x11.XCloseDisplay(handle)
 
 from executive.errors import SimulatorError
-from executive.robot import ARM_JOINTS, FINGER_JOINTS, FINGER_OPEN, TCP_FRAME, TORQUE_LIMITS
+from executive.robot import ARM_JOINTS, FINGER_JOINTS, FINGER_OPEN, FT_JOINT, TCP_FRAME, TORQUE_LIMITS
 from executive.sim.image import write_png
 from executive.sim.scene import SceneLayout
 from executive.task.scene import SimSpec
@@ -143,7 +143,7 @@ class World:
         self._names_by_id: dict[int, str] = {}
         for body in layout.bodies.values():
             quat = pb.getQuaternionFromEuler((0.0, 0.0, body.yaw))
-            flags = pb.URDF_USE_INERTIA_FROM_FILE
+            flags = pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_IMPLICIT_CYLINDER  # true cylinders, no hull margin
             try:
                 uid = p.loadURDF(str(body.urdf), body.xyz, quat, useFixedBase=body.fixed, flags=flags)
             except pb.error as exc:
@@ -157,12 +157,14 @@ class World:
             self._links[body.name] = links
         self.robot = self._ids["robot"]
         self._link_names = {(b, i): n for b, ls in self._links.items() for n, i in ls.items()}
+        self._qualified = {(self._ids[b], i): f"{b}.{n}" for b, ls in self._links.items() for n, i in ls.items()}
         # base inertial frames: PyBullet's base pose is the CoM's; keep the offset to the URDF frame
         self._com_offset = {uid: np.array(p.getDynamicsInfo(uid, -1)[3]) for uid in self._ids.values()}
         self._joint_index = {p.getJointInfo(self.robot, j)[1].decode(): j for j in range(p.getNumJoints(self.robot))}
         self.arm = [self._joint_index[n] for n in ARM_JOINTS]
         self.fingers = [self._joint_index[n] for n in FINGER_JOINTS]
         self.tcp = self._links["robot"][TCP_FRAME]
+        self._ft_joint = self._joint_index[FT_JOINT]  # flange → gripper: where the wrist F/T sensor sits
 
         # Torque control: switch off the default velocity motors that would fight it.
         p.setJointMotorControlArray(self.robot, self.arm, pb.VELOCITY_CONTROL, forces=[0.0] * 6)
@@ -208,24 +210,9 @@ class World:
         for j in self.fingers:
             p.resetJointState(self.robot, j, FINGER_OPEN)
         self.set_gripper(FINGER_OPEN)
-        self._settle()
-
-    def _settle(self, seconds: float = 0.25) -> None:
-        """Let free bodies come to rest on their supports before the clock starts.
-
-        Generated poses put the vessel exactly on the floor; Bullet rests it on its collision
-        margin (≈ 1 mm higher), and without this the first cycles of a task would see it pop
-        up. The arm is held kinematically at its start configuration meanwhile (set-up, not a
-        task: the clock stays at 0).
-        """
-        q = [s[0] for s in self._p.getJointStates(self.robot, self.arm)]
-        for _ in range(int(round(seconds / self.dt))):
-            for j, v in zip(self.arm, q):
-                self._p.resetJointState(self.robot, j, v, 0.0)
-            self._p.applyExternalForce(self.station, self._sash, self._counterweight_vec, _ORIGIN, pb.LINK_FRAME)
-            self._p.stepSimulation()
-        for j, v in zip(self.arm, q):
-            self._p.resetJointState(self.robot, j, v, 0.0)
+        # No settling phase: true cylinders (URDF_USE_IMPLICIT_CYLINDER) rest on the exact surface
+        # (within 0.01 mm), so the first step's contact peaks at ≈ 6 N instead of the 27 N pop a
+        # convex hull's 1 mm margin gave, and nothing is moved before the clock starts.
 
     # ------------------------------------------------------------------ lifecycle
     def close(self) -> None:
@@ -399,6 +386,52 @@ class World:
             pos, quat = st[4], st[5]
         return np.array(pos), np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
 
+    # ------------------------------------------------------------------ wrist F/T sensor (raw physics)
+    def enable_ft_sensor(self) -> None:
+        """Measure the wrench across the flange → gripper joint (the UR5e's wrist F/T sensor's place)."""
+        pb.enableJointForceTorqueSensor(self.robot, self._ft_joint, 1, physicsClientId=self._c)
+
+    def flange_wrench(self) -> tuple[float, ...]:
+        """The wrench (Fx, Fy, Fz, Mx, My, Mz; N, N·m) the flange exerts on the gripper, in the gripper's
+        mounting frame (:meth:`flange_pose`), from the last step; zeros until :meth:`enable_ft_sensor`."""
+        return pb.getJointState(self.robot, self._ft_joint, physicsClientId=self._c)[2]
+
+    def flange_pose(self, velocity: bool = False) -> tuple:
+        """The gripper's mounting frame (the F/T sensor's frame) in the world: position (3,), rotation
+        (3, 3), and with ``velocity`` its linear velocity (3,) (m/s)."""
+        st = pb.getLinkState(self.robot, self._ft_joint, computeLinkVelocity=int(velocity),
+                             computeForwardKinematics=True, physicsClientId=self._c)
+        R = np.array(pb.getMatrixFromQuaternion(st[5])).reshape(3, 3)
+        if not velocity:
+            return np.array(st[4]), R
+        return np.array(st[4]), R, np.array(st[6])
+
+    def tool_mass_and_com(self) -> tuple[float, tuple[float, float, float]]:
+        """Mass (kg) of everything beyond the F/T sensor and its centre of mass in the sensor frame (m)."""
+        first = self._ft_joint
+        links = [li for li in range(pb.getNumJoints(self.robot, physicsClientId=self._c))
+                 if li == first or self._is_below(li, first)]
+        p0, R = self.flange_pose()
+        m_tot, c = 0.0, np.zeros(3)
+        for li in links:
+            m = pb.getDynamicsInfo(self.robot, li, physicsClientId=self._c)[0]
+            com_W = np.array(pb.getLinkState(self.robot, li, computeForwardKinematics=True, physicsClientId=self._c)[0])
+            m_tot, c = m_tot + m, c + m * com_W
+        com = R.T @ (c / m_tot - p0)
+        return m_tot, (float(com[0]), float(com[1]), float(com[2]))
+
+    def _is_below(self, link: int, ancestor: int) -> bool:
+        while link >= 0:
+            link = pb.getJointInfo(self.robot, link, physicsClientId=self._c)[16]  # parent index
+            if link == ancestor:
+                return True
+        return False
+
+    @property
+    def steps(self) -> int:
+        """Physics steps taken since the clock started."""
+        return self._steps
+
     def tcp_position(self) -> tuple[float, float, float]:
         """TCP position in the world (m), as floats: the per-cycle read where orientation is not needed."""
         return pb.getLinkState(self.robot, self.tcp, computeForwardKinematics=True, physicsClientId=self._c)[4]
@@ -461,6 +494,16 @@ class World:
                 fy += n * c[7][1] - f1 * d1[1] - f2 * d2[1]
                 fz += n * c[7][2] - f1 * d1[2] - f2 * d2[2]
         return fx, fy, fz
+
+    def touching(self) -> list[tuple[str, str, float, tuple[float, float, float]]]:
+        """Every touching contact point in the world: ``(body.link A, body.link B, normal force N, point on A)``.
+
+        The monitors' one per-cycle contact read (one ``getContactPoints`` for the whole cell);
+        speculative manifold points (positive distance) are left out.
+        """
+        q = self._qualified
+        return [(q[c[1], c[3]], q[c[2], c[4]], c[9], c[5])
+                for c in pb.getContactPoints(physicsClientId=self._c) if c[8] <= 0.0]
 
     def contact_split(self, body_a: str, body_b: str, links_b: tuple[str, ...]) -> tuple[list[float], float]:
         """Normal contact force (N) on ``body_a`` from each of ``body_b``'s ``links_b``, and from everything else.
