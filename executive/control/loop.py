@@ -30,7 +30,7 @@ from executive.motion.trajectory import Trajectory
 from executive.outcome import Outcome
 from executive.sim.plant import Plant
 
-__all__ = ["Log", "ControlLoop", "Ended", "CycleCheck"]
+__all__ = ["Log", "ControlLoop", "Ended", "CycleCheck", "LiveReference"]
 
 #: Per-cycle observer: given the true q and the reference q_ref (rad, (6,)), an outcome ends the motion.
 CycleCheck = Callable[[np.ndarray, np.ndarray], Outcome | None]
@@ -108,6 +108,32 @@ class Ended:
     q_hold: np.ndarray
 
 
+class LiveReference:
+    """A reference computed cycle by cycle, for moves that react to what they sense (force-guided set-downs).
+
+    The loop calls :meth:`advance` with the cycle's index before the control law reads sample
+    ``k`` of :attr:`q`, :attr:`qd`, :attr:`qdd`: a subclass writes those rows there. Like a
+    :class:`~executive.motion.trajectory.Trajectory` it has a ``dt`` and a length — the most
+    cycles it may run; its ``check`` or ``until`` usually ends it before.
+
+    Args:
+        dt: control period (s).
+        cycles: the most cycles it may run.
+    """
+
+    def __init__(self, dt: float, cycles: int) -> None:
+        self.dt = dt
+        n = max(1, int(cycles))
+        self.q, self.qd, self.qdd = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6))
+
+    def __len__(self) -> int:
+        return self.q.shape[0]
+
+    def advance(self, k: int) -> None:
+        """Write sample ``k`` (rad, rad/s, rad/s²) from what is known at the start of cycle ``k``."""
+        raise NotImplementedError
+
+
 class ControlLoop:
     """A controller closing the loop around a plant, recording every cycle.
 
@@ -123,9 +149,9 @@ class ControlLoop:
         self.controller = controller
         self.log = log if log is not None else Log()
 
-    def run(self, traj: Trajectory, *, check: CycleCheck | None = None,
+    def run(self, traj: Trajectory | LiveReference, *, check: CycleCheck | None = None,
             until: Callable[[], bool] | None = None) -> Ended:
-        """Track ``traj`` one sample per cycle (module docstring)."""
+        """Track ``traj`` one sample per cycle (module docstring); a live reference computes each sample first."""
         if abs(traj.dt - self.world.dt) > 1e-12:
             raise ValueError(f"trajectory dt {traj.dt} s differs from the world's {self.world.dt} s")
         world, plant, log = self.world, self.plant, self.log
@@ -138,7 +164,10 @@ class ControlLoop:
         i0 = log.n
         t0 = world.time
         ended = None
+        advance = traj.advance if isinstance(traj, LiveReference) else None
         for k in range(n):
+            if advance is not None:
+                advance(k)
             q, qd = state()
             qm, qdm = measure(q, qd)
             tau = law(qm, qdm, q_r[k], qd_r[k], qdd_r[k], dt)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
@@ -30,7 +31,7 @@ from executive.outcome import Outcome, Reason
 from executive.sim.model import ArmModel
 from executive.task.motion import IKConfig
 
-__all__ = ["solve_ik", "cartesian_path", "pose"]
+__all__ = ["solve_ik", "cartesian_path", "pose", "track_pose"]
 
 _TWO_PI = 2 * math.pi
 
@@ -251,3 +252,22 @@ def cartesian_path(arm: ArmModel, q_start: np.ndarray, X_goal: np.ndarray, *, ch
         q = qn
         path.append(q.copy())
     return Outcome.ok(f"{L * 1000:.0f} mm line in {n} steps", length_m=L, waypoints=n + 1), np.array(path)
+
+
+@lru_cache(maxsize=8)
+def _fine(cfg: IKConfig) -> IKConfig:
+    return cfg.model_copy(update={"position_tol": 1e-8, "orientation_tol": 1e-6})
+
+
+def track_pose(arm: ArmModel, q_previous: np.ndarray, X_target: np.ndarray, *, iterations: int = 3,
+               cfg: IKConfig = IKConfig()) -> np.ndarray:
+    """The configuration for a TCP pose that moved a little since ``q_previous`` (rad, (6,)).
+
+    A few damped Newton steps from the previous solution: a reference that moves by micrometres
+    per cycle (a force-guided move) converges in one or two, and stays on the same branch. The
+    tolerance is far below the IK's (10 nm, 1 µrad): at 0.1 mm the reference would advance in
+    0.1 mm jumps, which the arm follows as jerks.
+    """
+    q, _, _, _ = _solver(arm, _fine(cfg)).run(np.asarray(q_previous, float), pin.SE3(np.asarray(X_target, float)),
+                                        iters=iterations)
+    return q

@@ -42,6 +42,7 @@ from executive.motion.trajectory import Trajectory
 from executive.outcome import Outcome, Reason
 from executive.robot import FINGER_LINKS
 from executive.run.monitors import Expected, Sample, SafetyMonitor
+from executive.sim.ft import WristFTSensor
 from executive.sim.model import ArmModel
 from executive.sim.plant import Plant
 from executive.sim.scene import SceneLayout, build_scene
@@ -63,16 +64,18 @@ class Streams:
 
     Attributes:
         ik: IK restart seeds. planner: OMPL seeds, one per plan. noise: the encoders' noise.
+        ft: the wrist force/torque sensor's noise, bias and drift.
     """
 
     ik: np.random.Generator
     planner: np.random.Generator
     noise: np.random.Generator
+    ft: np.random.Generator
 
     @classmethod
     def from_seed(cls, seed: int) -> "Streams":
-        ik, planner, noise = np.random.SeedSequence(seed).spawn(3)
-        return cls(np.random.default_rng(ik), np.random.default_rng(planner), np.random.default_rng(noise))
+        children = np.random.SeedSequence(seed).spawn(4)  # a child's stream depends only on (seed, its index)
+        return cls(*(np.random.default_rng(c) for c in children))
 
 
 def _seed(rng: np.random.Generator) -> int:
@@ -102,6 +105,8 @@ class Episode:
         self.controller: Controller = from_spec(task.controller, self.arm)
         self.geometry = GraspGeometry(self.layout)
         self.monitor = SafetyMonitor(task.safety, self.world, task.sim.gravity)
+        tool_mass, tool_com = self.world.tool_mass_and_com()  # the gripper beyond the sensor, from its description
+        self.ft = WristFTSensor(self.world, rng=self.streams.ft, tool_mass=tool_mass, tool_com=tool_com)
         self.log = Log()
         self.loop = ControlLoop(self.plant, self.controller, self.log)
         self.q_hold = np.array(task.scene.robot.home, dtype=float)

@@ -88,9 +88,10 @@ class WristFTSensor:
         """The held object the controller knows of (kg; CoM in the flange frame, m): compensated too."""
         self._payload = (float(mass), np.asarray(com_flange, float))
 
-    def tare(self) -> None:
-        """Zero the sensor now: the current reading (bias, drift and any load) becomes the zero."""
-        self._tare = self._tare + self.read_raw_compensated()
+    def tare(self, reading: np.ndarray | None = None) -> None:
+        """Zero the sensor: ``reading`` (the mean of a still window of :meth:`read_raw_compensated`, (6,)), or
+        the current sample, becomes the zero — bias, drift and any steady load with it."""
+        self._tare = np.array(self.read_raw_compensated() if reading is None else reading, dtype=float)
 
     # ------------------------------------------------------------------ reading
     def read_raw_compensated(self) -> np.ndarray:

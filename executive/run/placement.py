@@ -1,0 +1,301 @@
+"""Setting the vessel down: position-only (the paper's), guarded by the wrist F/T sensor, or with a spiral search.
+
+Strategies (the task's ``placement.strategy``):
+
+* ``position`` — the paper's: lower along a line to just above the support and release.
+* ``guarded`` — descend slowly until the wrist F/T sensor (:mod:`executive.sim.ft`, tared
+  first, as UR's ``zero_ftsensor()`` before a force task) reads the support taking the
+  vessel's weight. Seated (the bottom within ``seat_tolerance`` of the support): release.
+  Stopped above it (the socket's rim): fail at once with ``holder_collision`` — never push
+  through.
+* ``search`` — guarded, and on the rim: lift 1 mm, then search for the socket in an
+  Archimedean spiral around the nominal centre while pressing down lightly (an admittance on
+  the vertical: the TCP rises when the sensed force exceeds the target, sinks when it is
+  less). When the vessel drops over the rim into the socket, a guarded descent seats it.
+  This is the classic peg-in-hole spiral search (Chhatpar & Branicky, "Search strategies for
+  peg-in-hole assemblies with position uncertainty", IROS 2001; the spiral search of UR's
+  force-mode examples): the spiral's pitch is below twice the radial clearance, so some
+  turn passes within the clearance of the socket's axis.
+
+Every force-guided move is a :class:`~executive.control.loop.LiveReference`: its TCP target
+moves a little each cycle and is followed by a few Newton steps of the DLS IK; the limits
+(glass force, grip, spill) stay on the whole time.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from executive.control.loop import LiveReference
+from executive.motion.ik import track_pose
+from executive.outcome import Outcome, Reason
+
+__all__ = ["PlacementTuning", "Descent", "Spiral", "guarded_set_down", "search_set_down"]
+
+
+@dataclass(frozen=True, slots=True)
+class PlacementTuning:
+    """Force-guided set-down settings (SI units).
+
+    Attributes:
+        descent_speed: guarded speed where a contact may come (m/s): slow, so the contact is caught within a
+            fraction of a millimetre (20 ms of sensing is 0.2 mm at 1 cm/s).
+        slow_band: the guarded speed holds within this of each possible contact height (m).
+        contact_force: the support's vertical force on the held vessel that counts as contact (N):
+            5σ above the sensor's noise averaged over ``window`` samples (σ 1.75 N / √10 ≈ 0.55 N).
+        window: sensor samples averaged (500 Hz: 10 samples = 20 ms).
+        max_depth: how far below the nominal seat a descent may go before giving up (m).
+        push_force: the light downward force held during the spiral search (N).
+        admittance: vertical speed per newton of force error during the search (m/s/N).
+        spiral_speed: the spiral's speed along its path (m/s).
+        spiral_radius: the largest offset searched (m): the grasp-in-hand and docking errors.
+        drop: a fall of the vessel's bottom by this much during the search means it entered the socket (m).
+    """
+
+    descent_speed: float = 0.01
+    slow_band: float = 0.003
+    contact_force: float = 3.0
+    window: int = 10
+    max_depth: float = 0.004
+    push_force: float = 4.0
+    admittance: float = 0.002
+    spiral_speed: float = 0.004
+    spiral_radius: float = 0.006
+    drop: float = 0.003
+
+
+class _ForceWindow:
+    """The mean vertical (world) force on the tool over the last sensor samples (N)."""
+
+    def __init__(self, ep, window: int) -> None:
+        self.ep = ep
+        self.samples: deque[float] = deque(maxlen=window)
+        self._seen = -1
+
+    def value(self) -> float:
+        ft = self.ep.ft
+        f = float(ft.force_world()[2])  # a new sample every 2 ms (500 Hz), held in between
+        if ft.samples != self._seen:
+            self.samples.append(f)
+            self._seen = ft.samples
+        return sum(self.samples) / len(self.samples)
+
+
+class _TCPReference(LiveReference):
+    """A live reference following a TCP target computed each cycle (``target(k) -> (4, 4)``)."""
+
+    def __init__(self, ep, cycles: int) -> None:
+        super().__init__(ep.dt, cycles)
+        self.ep = ep
+        self.q_prev = ep.q_hold.copy()
+        self.X0 = np.eye(4)
+        p, R = ep.kin.fk(ep.q_hold)
+        self.X0[:3, :3], self.X0[:3, 3] = R, p
+
+    def target(self, k: int) -> np.ndarray:
+        raise NotImplementedError
+
+    def advance(self, k: int) -> None:
+        q = track_pose(self.ep.kin, self.q_prev, self.target(k), cfg=self.ep.task.planning.ik)
+        self.qd[k] = (q - self.q_prev) / self.dt
+        self.q[k] = q
+        self.q_prev = q
+
+
+class Descent(_TCPReference):
+    """Straight down from the current pose: fast in free space, slow where a contact may come.
+
+    ``slow_bands`` are heights of the TCP's descent (m, downwards from the start) between which
+    a contact is possible (around the socket's rim, just above the floor): there it moves at
+    ``slow``, elsewhere at ``fast``, never changing speed faster than ``acceleration`` — it
+    slows down before a band so as to enter it at ``slow``. At most ``depth`` metres.
+    """
+
+    def __init__(self, ep, *, depth: float, fast: float, slow: float, acceleration: float,
+                 slow_bands: tuple[tuple[float, float], ...]) -> None:
+        worst = depth / slow + 2 * fast / acceleration
+        super().__init__(ep, int(worst / ep.dt) + 1)
+        self.depth, self.fast, self.slow, self.acc = depth, fast, slow, acceleration
+        self.bands = tuple(sorted(slow_bands))
+        self.s = self.v = 0.0
+
+    def _speed_limit(self, s: float) -> float:
+        limit = self.fast
+        for lo, hi in self.bands:
+            if lo <= s <= hi:
+                return self.slow
+            if s < lo:  # ahead: arrive at the band at the slow speed
+                limit = min(limit, math.sqrt(self.slow ** 2 + 2 * self.acc * (lo - s)))
+        return limit
+
+    def target(self, k: int) -> np.ndarray:
+        dv = self.acc * self.dt
+        self.v = min(self.v + dv, self._speed_limit(self.s)) if self.s < self.depth else max(self.v - dv, 0.0)
+        self.s = min(self.s + self.v * self.dt, self.depth)
+        X = self.X0.copy()
+        X[2, 3] -= self.s
+        return X
+
+
+class Spiral(_TCPReference):
+    """An Archimedean spiral about the start (pitch ``pitch`` m per turn) at ``speed`` m/s, the height by admittance."""
+
+    def __init__(self, ep, force: _ForceWindow, tuning: PlacementTuning, *, pitch: float) -> None:
+        b = pitch / (2 * math.pi)
+        turns_length = math.pi * tuning.spiral_radius ** 2 / pitch  # ≈ length of a spiral out to the radius
+        super().__init__(ep, int(turns_length / tuning.spiral_speed / ep.dt) + 1)
+        self.b, self.force, self.tuning = b, force, tuning
+        self.theta = 0.0
+        self.z = 0.0
+
+    def target(self, k: int) -> np.ndarray:
+        tu, dt = self.tuning, self.dt
+        r = max(self.b * self.theta, 1e-4)
+        self.theta += tu.spiral_speed * dt / r  # constant speed along the path: dθ = v·dt / r
+        f_up = self.force.value()  # the support pushes up on the vessel; target: push_force
+        self.z += tu.admittance * (f_up - tu.push_force) * dt
+        X = self.X0.copy()
+        X[0, 3] += self.b * self.theta * math.cos(self.theta)
+        X[1, 3] += self.b * self.theta * math.sin(self.theta)
+        X[2, 3] += self.z
+        return X
+
+
+def _know_payload(ep) -> None:
+    """Tell the sensor the held vessel's mass and where its centre of mass sits (measured now, in the flange frame)."""
+    from executive.sim.scene import vessel_inertia
+
+    m, zc, _ = vessel_inertia(ep.task.scene)
+    p_v, R_v = ep.world.body_pose("vessel")
+    p_f, R_f = ep.world.flange_pose()
+    com_W = p_v + R_v @ np.array([0.0, 0.0, zc])
+    c = R_f.T @ (com_W - p_f)
+    ep.ft.set_payload(m, (float(c[0]), float(c[1]), float(c[2])))
+
+
+def _zero_sensor(ep, *, check=None, expect=(), seconds: float = 0.1) -> Outcome:
+    """Hold still for ``seconds`` and zero the sensor on the mean of that window: UR's ``zero_ftsensor()``
+    before a force task. One sample would leave its own noise (σ 1.75 N) as an offset; 50 leave 0.25 N."""
+    _know_payload(ep)
+    window: list[np.ndarray] = []
+
+    def collect(e, s) -> Outcome | None:
+        window.append(e.ft.read_raw_compensated().copy())
+        return check(e, s) if check is not None else None
+
+    out = ep.hold(seconds, check=collect, expect=expect)
+    if out.success:
+        ep.ft.tare(np.mean(window, axis=0))
+    return out
+
+
+def _bottom_above(ep, support_W: np.ndarray) -> float:
+    return float(ep.world.body_pose("vessel")[0][2] - support_W[2])
+
+
+def guarded_descent(ep, support_W: np.ndarray, tuning: PlacementTuning, *, contact_heights: tuple[float, ...] = (),
+                    check=None, expect=()) -> tuple[Outcome, float]:
+    """Descend until the support takes the vessel (F/T contact) or ``max_depth`` below the seat.
+
+    ``contact_heights``: heights of the vessel's bottom above the support (m) where it may meet
+    something on the way (the socket's rim); the descent is slow near them and near the support.
+
+    Returns ``(outcome, height of the vessel's bottom above the support at the stop, m)``;
+    the outcome is OK at a contact, else the motion's failure or ``holder_collision`` when
+    no contact came.
+    """
+    zeroed = _zero_sensor(ep, check=check, expect=expect)
+    if not zeroed.success:
+        return zeroed, _bottom_above(ep, support_W)
+    force = _ForceWindow(ep, tuning.window)
+    start = _bottom_above(ep, support_W)
+    depth = start + tuning.max_depth
+    band = tuning.slow_band
+    bands = tuple((max(start - h - band, 0.0), start - h + band) for h in (*contact_heights, 0.0) if h < start)
+
+    def contact(e, s) -> Outcome | None:
+        if check is not None and (trip := check(e, s)) is not None:
+            return trip
+        f = force.value()
+        if len(force.samples) == force.samples.maxlen and f > tuning.contact_force:  # a full window only
+            return Outcome.ok(f"contact {f:.1f} N", contact_force_n=f)
+        return None
+
+    c = ep.task.cartesian
+    descent = Descent(ep, depth=max(depth, 1e-3), fast=c.speed, slow=tuning.descent_speed,
+                      acceleration=c.acceleration, slow_bands=bands)
+    out = ep.execute(descent, check=contact, expect=expect)
+    height = _bottom_above(ep, support_W)
+    if out.success and "contact_force_n" not in out.metrics:
+        return Outcome.fail(Reason.HOLDER_COLLISION, f"no contact within {depth * 1e3:.1f} mm of descent "
+                            f"(bottom {height * 1e3:.1f} mm above the support)"), height
+    return out, height
+
+
+def guarded_set_down(ep, support_W: np.ndarray, tuning: PlacementTuning, *, seat_tolerance: float,
+                     contact_heights: tuple[float, ...] = (), check=None, expect=()) -> Outcome:
+    """``guarded``: descend to contact; seated → OK (the caller releases); on the rim → holder_collision."""
+    out, height = guarded_descent(ep, support_W, tuning, contact_heights=contact_heights, check=check, expect=expect)
+    if not out.success:
+        return out
+    f = out.metrics["contact_force_n"]
+    if height > seat_tolerance:
+        return Outcome.fail(Reason.HOLDER_COLLISION, f"guarded descent stopped {height * 1e3:.1f} mm above the "
+                            f"socket floor on a {f:.1f} N contact (the rim): not pushing through", force_n=f,
+                            height_m=height)
+    return Outcome.ok(f"set down on a {f:.1f} N contact, {height * 1e3:.2f} mm above the support", contact_force_n=f,
+                      height_m=height)
+
+
+def search_set_down(ep, support_W: np.ndarray, tuning: PlacementTuning, *, seat_tolerance: float, clearance: float,
+                    contact_heights: tuple[float, ...] = (), check=None, expect=()) -> Outcome:
+    """``search``: guarded; on the rim, lift 1 mm and spiral under a light force until the vessel drops in, then seat."""
+    out, height = guarded_descent(ep, support_W, tuning, contact_heights=contact_heights, check=check, expect=expect)
+    if not out.success:
+        return out
+    if height <= seat_tolerance:
+        f = out.metrics["contact_force_n"]
+        return Outcome.ok(f"set down on a {f:.1f} N contact at the first descent", contact_force_n=f, spiral_s=0.0)
+    X = ep.kin.fk(ep.q_hold)
+    up = np.eye(4)
+    up[:3, :3], up[:3, 3] = X[1], X[0] + np.array([0.0, 0.0, 0.001])
+    lift = ep.line(up, check=check, collision_check=False, expect=expect)
+    if not lift.success:
+        return lift
+    force = _ForceWindow(ep, tuning.window)
+    z_rim = height
+    pitch = 1.6 * clearance  # < 2 × clearance: a turn passes within the clearance of the socket's axis
+
+    def dropped(e, s) -> Outcome | None:
+        if check is not None and (trip := check(e, s)) is not None:
+            return trip
+        h = _bottom_above(e, support_W)
+        if h < z_rim - tuning.drop:
+            return Outcome.ok(f"dropped into the socket {h * 1e3:.1f} mm above its floor", height_m=h)
+        return None
+
+    t0 = ep.world.time
+    zeroed = _zero_sensor(ep, check=check, expect=expect)
+    if not zeroed.success:
+        return zeroed
+    out = ep.execute(Spiral(ep, force, tuning, pitch=pitch), check=dropped, expect=expect)
+    spiral_s = ep.world.time - t0
+    if not out.success:
+        return out
+    if "height_m" not in out.metrics:
+        return Outcome.fail(Reason.HOLDER_COLLISION, f"spiral search out to {tuning.spiral_radius * 1e3:.0f} mm found "
+                            f"no socket in {spiral_s:.1f} s (bottom {_bottom_above(ep, support_W) * 1e3:.1f} mm "
+                            f"above the socket floor)", spiral_s=spiral_s)
+    out, height = guarded_descent(ep, support_W, tuning, check=check, expect=expect)
+    if not out.success:
+        return out
+    if height > seat_tolerance:
+        return Outcome.fail(Reason.HOLDER_COLLISION, f"after the search the vessel stopped {height * 1e3:.1f} mm "
+                            f"above the socket floor", height_m=height, spiral_s=spiral_s)
+    return Outcome.ok(f"found the socket in {spiral_s:.1f} s of spiral search and set down on a "
+                      f"{out.metrics['contact_force_n']:.1f} N contact", spiral_s=spiral_s,
+                      contact_force_n=out.metrics["contact_force_n"])
