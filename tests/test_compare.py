@@ -138,3 +138,72 @@ def test_compare_mode_on_a_short_task_writes_every_file_table_row_and_a_real_png
         data = p.read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 1000, p
         assert p.relative_to(out).as_posix() in md  # every image is linked from the markdown
+
+
+# ----------------------------------------------------------------------------- figures and caveats
+def _logged(controller: str, seed: int) -> FakeRun:
+    """A run with a 2 s log: large joints near ±40 N·m, wrists near ±5 N·m, the same TCP path for every run."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, 2.0, 0.001)
+    tau = np.column_stack([40 * np.sin(t + k) for k in range(3)] + [5 * np.sin(t + k) for k in range(3)])
+    tcp = np.column_stack([0.6 + 0.1 * t, 0.1 * np.ones_like(t), 0.9 + 0.05 * np.sin(t)])
+    log = {"t": t, "tau": tau + rng.normal(0, 0.1, tau.shape), "tcp": tcp + 1e-4, "tcp_ref": tcp}
+    return FakeRun(controller, {}, (FakeStep("open_window", Reason.OK),), log=log)
+
+
+def test_each_joint_is_drawn_against_its_own_torque_limit():
+    """θ2 at −40 N·m is far inside its 150 N·m: no panel may show a joint against another joint's ±28 N·m line."""
+    from executive.evaluation import plots
+    from executive.robot import TORQUE_LIMITS
+
+    fig = plots.torques_figure([_logged("mbsmc", 0), _logged("pid", 1)], limits=TORQUE_LIMITS)
+    for ax in fig.axes:
+        joints = [int(line.get_label()[1:]) - 1 for line in ax.get_lines() if line.get_label().startswith("τ")]
+        limits = {round(abs(float(line.get_ydata()[0])), 6) for line in ax.get_lines()
+                  if line.get_linestyle() == ":" and len(set(line.get_ydata())) == 1}
+        assert joints and limits == {TORQUE_LIMITS[j] for j in joints}, (joints, limits)
+        lo, hi = ax.get_ylim()
+        assert hi >= max(TORQUE_LIMITS[j] for j in joints) and lo <= -max(TORQUE_LIMITS[j] for j in joints)
+
+
+def test_every_controllers_tcp_path_stays_visible_when_the_paths_coincide():
+    """Three identical paths drawn in one 3-D axes hide MBSMC: each run gets its own panel, and its own error style."""
+    from executive.evaluation import plots
+
+    runs = [_logged(c, k) for k, c in enumerate(CONTROLLERS)]
+    fig = plots.tcp_figure(runs)
+    panels = [ax for ax in fig.axes if ax.name == "3d"]
+    assert [ax.get_title().split()[0] for ax in panels] == [c.upper() for c in CONTROLLERS]
+    for ax, c in zip(panels, CONTROLLERS):
+        assert [line.get_color() for line in ax.get_lines() if line.get_label() == "measured"] == \
+            [plots.CONTROLLER_COLOURS[c]]
+    (err,) = [ax for ax in fig.axes if ax.name != "3d"]
+    curves = {line.get_label(): line for line in err.get_lines() if line.get_label() in {c.upper() for c in CONTROLLERS}}
+    assert len({line.get_linestyle() for line in curves.values()}) == 3
+    assert curves["MBSMC"].get_zorder() == max(line.get_zorder() for line in curves.values())
+
+
+def test_the_rate_caveat_stands_right_under_every_table_with_a_smoothness_row():
+    """Every smoothness cell is ✗ for every controller at 100 Hz: the reader must meet the caveat where the ✗ are."""
+    from executive.evaluation.tables import RATE_DEPENDENT
+
+    md = comparison_markdown(_runs())
+    lines = md.splitlines()
+    labels = {paper.JOINT_ROWS[k] for k in RATE_DEPENDENT}
+    tables_with_rows = 0
+    i = 0
+    while i < len(lines):
+        if lines[i].startswith("|"):
+            j = i
+            while j < len(lines) and lines[j].startswith("|"):
+                j += 1
+            block = lines[i:j]
+            if any(f"**{label}**" in row for row in block for label in labels):
+                tables_with_rows += 1
+                assert all(f"**{label}** †" in "\n".join(block) for label in labels)
+                assert lines[j] == "" and lines[j + 1].startswith("† *Rate-dependent rows:*"), lines[j:j + 2]
+            i = j
+        i += 1
+    assert tables_with_rows == 3  # ours, the headline, ours · paper

@@ -80,3 +80,17 @@ def test_the_world_holds_only_the_finger_gear_after_every_step_of_a_full_episode
     assert result.success, [(s.name, s.detail) for s in result.steps if not s.success]
     gear = [("robot", "hande_left_finger", "robot", "hande_right_finger")]
     assert seen and all(c == gear for c in seen.values()), seen
+
+
+def test_a_goal_beyond_the_arms_reach_fails_the_early_ik_check_with_the_distance_left():
+    """Each step solves its goal's IK before anything moves: unreachable is an outcome with the remaining mm.
+
+    (A task whose vessel is out of reach no longer loads at all: the layout check refuses it.)
+    """
+    ep = Episode(load_task(DEFAULT_TASK))
+    try:
+        far = ep.geometry.vessel_grasp(np.array([1.9, 0.15, 0.76]))
+        out = ep.reach(far)
+    finally:
+        ep.close()
+    assert out.reason is Reason.IK_UNREACHABLE and "mm" in out.detail, out.detail

@@ -66,18 +66,6 @@ def test_mbsmc_completes_every_step_of_the_default_task(seed):
     assert [s.name for s in result.steps] == ["open_window", "grasp_vessel", "place_in_holder", "return_vessel", "close_window"]
 
 
-def test_a_vessel_out_of_reach_fails_grasp_vessel_with_ik_unreachable_and_skips_the_rest():
-    """A deep station puts the vessel 1.5 m out: the handle is reachable, the vessel is not."""
-    task = _task(scene={"bench": {"center_xy": [1.3, 0.0], "size_xy": [1.3, 1.6]},
-                        "station": {"depth": 0.95}, "vessel": {"xy": [1.55, 0.15]}})
-    result = run(task, metrics=False)
-    by = {s.name: s for s in result.steps}
-    assert by["open_window"].success
-    assert by["grasp_vessel"].reason is Reason.IK_UNREACHABLE, by["grasp_vessel"].detail
-    assert "mm" in by["grasp_vessel"].detail  # the remaining distance, with its unit
-    assert all(by[n].reason is Reason.SKIPPED for n in ("place_in_holder", "return_vessel", "close_window"))
-
-
 def test_a_sash_stiffer_than_the_arm_may_push_fails_open_window_with_window_stuck():
     """60 N of guide friction exceeds the 35 N the executive may apply to the handle."""
     task = _task(scene={"station": {"sash": {"friction": 60.0}}}, steps=["open_window", "grasp_vessel"])

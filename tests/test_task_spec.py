@@ -62,7 +62,7 @@ def _drop(path: str):
 # (case, how the file is made, text the one-line message must contain)
 MALFORMED = [
     ("wrong_type_clearance", _set("scene.holder.clearance", "three"), "scene.holder.clearance"),
-    ("negative_clearance", _set("scene.holder.clearance", -0.002), "scene.holder.clearance: must be > 0"),
+    ("negative_clearance", _set("scene.holder.clearance", -0.002), "scene.holder.clearance: must be ≥ 0.0005 m"),
     ("unknown_top_level_key", _set("controler", {"name": "pid"}), "controler: unknown key"),
     ("unknown_nested_key", _set("scene.station.sash.fricton", 5.0), "scene.station.sash.fricton: unknown key"),
     ("missing_scene_section", _drop("scene"), "scene: required key is missing"),
@@ -76,7 +76,7 @@ MALFORMED = [
     ("unknown_controller", _set("controller.name", "lqr"), "controller.name"),
     ("unknown_gain", _set("controller.gains", {"P4": 1.0}), "controller.gains.P4: unknown key, expected one of: P1, P2, P3"),
     ("grip_force_out_of_range", _set("scene.gripper.grip_force", 500.0), "scene.gripper.grip_force: must be ≤ 185"),
-    ("negative_time_step", _set("sim.time_step", -0.001), "sim.time_step: must be > 0"),
+    ("negative_time_step", _set("sim.time_step", -0.001), "sim.time_step: must be ≥ 0.0001 s"),
     ("home_too_short", _set("scene.robot.home", [0.0, 0.0, 0.0]), "scene.robot.home"),
     ("retry_zero", _set("failure_policy", {"retry": 0}), "failure_policy"),
     ("string_for_a_number", _set("sim.gravity", "9.81"), "sim.gravity"),

@@ -26,7 +26,7 @@ from matplotlib.figure import Figure
 from executive.evaluation.smoothness import EVAL_RATE_HZ, evaluation_stride, finite_difference
 from executive.outcome import Reason
 
-__all__ = ["joint_profiles", "torques", "tcp_paths", "timeline", "OUTCOME_COLOURS", "CONTROLLER_COLOURS"]
+__all__ = ["joint_profiles", "torques", "torques_figure", "tcp_paths", "tcp_figure", "timeline", "OUTCOME_COLOURS", "CONTROLLER_COLOURS"]
 
 #: Colour of each outcome in the timeline.
 OUTCOME_COLOURS: dict[str, str] = {
@@ -99,33 +99,119 @@ def joint_profiles(run: Any, path: str | Path) -> Path:
     return _save(fig, Path(path))
 
 
-def torques(runs: Sequence[Any], path: str | Path, *, limits: Sequence[float] | None = None) -> Path:
-    """Joint torques over time, one panel per controller, one curve per joint (N·m)."""
+def _joint_groups(limits: Sequence[float] | None, n: int) -> list[list[int]]:
+    """Joints sharing a torque limit, in order (θ1–θ3 at 150 N·m, θ4–θ6 at 28 N·m); one group without limits."""
+    if limits is None:
+        return [list(range(n))]
+    groups: dict[float, list[int]] = {}
+    for j in range(n):
+        groups.setdefault(float(limits[j]), []).append(j)
+    return list(groups.values())
+
+
+def torques_figure(runs: Sequence[Any], *, limits: Sequence[float] | None = None) -> Figure:
+    """The torque figure: one row per controller, one panel per group of joints sharing a limit.
+
+    Each joint's own limit (``limits[j]``, N·m) is drawn dotted in that joint's colour at ±its
+    value, and every panel's range includes its limits, so a joint is never shown against a
+    limit that is not its own (a large joint at −40 N·m is far inside its 150 N·m).
+    """
     runs = [r for r in runs if _has_log(r)]
-    fig = Figure(figsize=(10, 2.8 * max(1, len(runs)) + 0.6), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(max(1, len(runs)), 1, sharex=True, squeeze=False)[:, 0])
-    for ax, run in zip(axes, runs):
+    n = max((np.asarray(r.log["tau"]).shape[1] for r in runs), default=6)
+    groups = _joint_groups(limits, n)
+    fig = Figure(figsize=(6.5 * len(groups), 2.8 * max(1, len(runs)) + 0.6), layout="constrained")
+    axes = fig.subplots(max(1, len(runs)), len(groups), sharex=True, squeeze=False)
+    for row, run in zip(axes, runs):
         t = np.asarray(run.log["t"], dtype=float)
         tau = np.asarray(run.log["tau"], dtype=float)
-        for j in range(tau.shape[1]):
-            ax.plot(t, tau[:, j], lw=0.7, color=_JOINT_COLOURS[j % len(_JOINT_COLOURS)], label=f"τ{j + 1}")
-        if limits is not None:
-            top = float(np.max(np.abs(tau))) if tau.size else 1.0
-            for lim in sorted(set(float(x) for x in limits)):
-                if lim <= 1.5 * top:  # draw only the limits inside the plotted range
-                    ax.axhline(lim, color="k", lw=0.5, ls=":")
-                    ax.axhline(-lim, color="k", lw=0.5, ls=":")
-        ax.set_title(run.controller.upper(), fontsize=10, loc="left")
-        ax.set_ylabel("torque (N·m)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(ncol=6, fontsize=8, loc="upper right")
-    axes[-1].set_xlabel("time (s)")
-    fig.suptitle("Joint torques" + (" (dotted: limits)" if limits is not None else ""))
-    return _save(fig, Path(path))
+        for ax, joints in zip(row, groups):
+            for j in joints:
+                c = _JOINT_COLOURS[j % len(_JOINT_COLOURS)]
+                ax.plot(t, tau[:, j], lw=0.7, color=c, label=f"τ{j + 1}")
+                if limits is not None:
+                    for sign in (1.0, -1.0):
+                        ax.axhline(sign * float(limits[j]), color=c, lw=0.9, ls=":", zorder=0.5)
+            names = f"θ{joints[0] + 1}–θ{joints[-1] + 1}" if len(joints) > 1 else f"θ{joints[0] + 1}"
+            lim = f" · limit ±{float(limits[joints[0]]):g} N·m" if limits is not None else ""
+            ax.set_title(f"{run.controller.upper()} · {names}{lim}", fontsize=10, loc="left")
+            if limits is not None:
+                top = max(float(limits[j]) for j in joints)
+                ax.set_ylim(-1.1 * top, 1.1 * top)
+            ax.set_ylabel("torque (N·m)")
+            ax.grid(alpha=0.3)
+            ax.legend(ncol=len(joints), fontsize=8, loc="upper right")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle("Joint torques" + (" (dotted, in each joint's colour: that joint's own limit)" if limits is not None
+                                    else ""))
+    return fig
+
+
+def torques(runs: Sequence[Any], path: str | Path, *, limits: Sequence[float] | None = None) -> Path:
+    """Joint torques over time (N·m), per controller and joint group, each joint against its own limit."""
+    return _save(torques_figure(runs, limits=limits), Path(path))
+
+
+#: Line style of each controller's curves, so overlapping paths stay distinguishable.
+_STYLES = ("-", "--", ":", "-.")
+
+
+def tcp_figure(runs: Sequence[Any], *, every: int = 10) -> Figure:
+    """The TCP path in 3-D, one panel per controller (small multiples: no path hides another), and the error.
+
+    Each 3-D panel shows one run's measured path (solid) over its reference (thin, grey,
+    dashed) on shared axis limits; the error panel gives each controller its own colour, line
+    style and marker, drawn in reverse order so that the first run (MBSMC) lies on top.
+    """
+    runs = [r for r in runs if _has_log(r) and "tcp" in r.log]
+    k = max(1, len(runs))
+    fig = Figure(figsize=(5.0 * k + 6.5, 5.5), layout="constrained")
+    grid = fig.add_gridspec(1, k + 1, width_ratios=[1.0] * k + [1.4], wspace=0.08)
+    paths = []
+    for run in runs:
+        t = np.asarray(run.log["t"], dtype=float)
+        idx = np.arange(0, t.size, every)
+        paths.append((t[idx], np.asarray(run.log["tcp"], dtype=float)[idx], np.asarray(run.log["tcp_ref"], dtype=float)[idx]))
+    every_point = np.concatenate([np.vstack([p, pr]) for _t, p, pr in paths]) if paths else np.zeros((1, 3))
+    lo, hi = every_point.min(axis=0), every_point.max(axis=0)
+    pad = 0.05 * max(float(np.max(hi - lo)), 1e-3)
+    for i, (run, (_t, p, pr)) in enumerate(zip(runs, paths)):
+        ax3 = fig.add_subplot(grid[0, i], projection="3d")
+        c = _colour(run.controller, i)
+        ax3.plot(pr[:, 0], pr[:, 1], pr[:, 2], color="0.45", lw=0.8, ls="--", label="reference")
+        ax3.plot(p[:, 0], p[:, 1], p[:, 2], color=c, lw=1.3, label="measured")
+        ax3.scatter(*p[0], color=c, marker="o", s=15)
+        ax3.scatter(*p[-1], color=c, marker="x", s=25)
+        ax3.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax3.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax3.set_zlim(lo[2] - pad, hi[2] + pad)
+        ax3.set_xlabel("x (m)")
+        ax3.set_ylabel("y (m)")
+        ax3.set_zlabel("z (m)")
+        ax3.set_title(f"{run.controller.upper()} (o start, x end)", fontsize=10)
+        ax3.legend(fontsize=7, loc="upper left")
+    axe = fig.add_subplot(grid[0, k])
+    for i in reversed(range(len(runs))):  # the first run drawn last: on top
+        run, (t, p, pr) = runs[i], paths[i]
+        err = np.linalg.norm(p - pr, axis=1)
+        axe.semilogy(t, np.maximum(err, 1e-7), color=_colour(run.controller, i), lw=1.0 + 0.3 * (len(runs) - i),
+                     ls=_STYLES[i % len(_STYLES)], marker="os^dv"[i % 5], markevery=max(1, len(t) // 12), ms=3,
+                     zorder=3 + len(runs) - i, label=run.controller.upper())
+    axe.axhline(5e-3, color="k", lw=0.8, ls=":", label="paper threshold 5 mm")
+    axe.set_xlabel("time (s)")
+    axe.set_ylabel("‖p − p_ref‖ (m)")
+    axe.set_title("TCP position error against the reference", fontsize=10)
+    axe.set_ylim(bottom=1e-6)
+    axe.grid(alpha=0.3, which="both")
+    handles, labels = axe.get_legend_handles_labels()
+    order = [labels.index(r.controller.upper()) for r in runs] + [len(labels) - 1]  # the runs' order, then the threshold
+    axe.legend([handles[i] for i in order], [labels[i] for i in order], fontsize=8)
+    fig.suptitle("TCP path against the reference (world frame)")
+    return fig
 
 
 def tcp_paths(runs: Sequence[Any], path: str | Path, *, every: int = 10) -> Path:
-    """The TCP path in 3-D (measured: solid; reference: dashed) and the position error over time.
+    """The TCP path in 3-D per controller (measured over reference) and the position error over time.
 
     Reads the logs' world-frame TCP positions (``tcp``, ``tcp_ref``, (N, 3), m), which the
     runner computes by FK at the robot's base pose; runs without them are left out.
@@ -133,36 +219,7 @@ def tcp_paths(runs: Sequence[Any], path: str | Path, *, every: int = 10) -> Path
     Args:
         every: plot every n-th logged sample (the paths are smooth at 1 kHz).
     """
-    runs = [r for r in runs if _has_log(r) and "tcp" in r.log]
-    fig = Figure(figsize=(13, 6), layout="constrained")
-    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
-    axe = fig.add_subplot(1, 2, 2)
-    for k, run in enumerate(runs):
-        c = _colour(run.controller, k)
-        t = np.asarray(run.log["t"], dtype=float)
-        idx = np.arange(0, t.size, every)
-        p, pr = np.asarray(run.log["tcp"], dtype=float)[idx], np.asarray(run.log["tcp_ref"], dtype=float)[idx]
-        name = run.controller.upper()
-        ax3.plot(pr[:, 0], pr[:, 1], pr[:, 2], color=c, lw=1.0, ls="--", alpha=0.7, label=f"{name} reference")
-        ax3.plot(p[:, 0], p[:, 1], p[:, 2], color=c, lw=1.2, label=f"{name} measured")
-        ax3.scatter(*p[0], color=c, marker="o", s=15)
-        ax3.scatter(*p[-1], color=c, marker="x", s=25)
-        err = np.linalg.norm(p - pr, axis=1)
-        axe.semilogy(t[idx], np.maximum(err, 1e-7), color=c, lw=0.8, label=name)
-    ax3.set_xlabel("x (m)")
-    ax3.set_ylabel("y (m)")
-    ax3.set_zlabel("z (m)")
-    ax3.set_title("TCP path in the world frame (o start, x end)", fontsize=10)
-    ax3.legend(fontsize=7, loc="upper left")
-    axe.axhline(5e-3, color="k", lw=0.8, ls=":", label="paper threshold 5 mm")
-    axe.set_xlabel("time (s)")
-    axe.set_ylabel("‖p − p_ref‖ (m)")
-    axe.set_title("TCP position error against the reference", fontsize=10)
-    axe.set_ylim(bottom=1e-6)
-    axe.grid(alpha=0.3, which="both")
-    axe.legend(fontsize=8)
-    fig.suptitle("TCP path against the reference")
-    return _save(fig, Path(path))
+    return _save(tcp_figure(runs, every=every), Path(path))
 
 
 def _outcome(reason: Any) -> str:

@@ -42,6 +42,8 @@ __all__ = [
     "headline",
     "comparison_markdown",
     "comparison_csv",
+    "RATE_DEPENDENT",
+    "rate_caveat",
 ]
 
 
@@ -128,6 +130,28 @@ _EXTRA_ROWS: tuple[tuple[str, str, str], ...] = (
 )
 
 _PASS, _FAIL = "✓", "✗"
+
+#: The paper's smoothness rows: maximum successive differences, so their values scale with the evaluation rate.
+RATE_DEPENDENT: frozenset[str] = frozenset({"velocity_continuity_rad_s", "acceleration_profile_rad_s2",
+                                            "jerk_profile_rad_s3", "snap_profile_rad_s4"})
+_DAGGER = "†"
+
+
+def rate_caveat(rate: float | None) -> str:
+    """The note that goes right under every table with a smoothness row (marked †)."""
+    at = f"{rate:.0f} Hz" if rate else "the evaluation rate (eval_rate_hz)"
+    return (f"{_DAGGER} *Rate-dependent rows:* velocity continuity, acceleration, jerk and snap profiles are maximum "
+            f"successive differences at {at}; they scale with 1/rate and the paper does not state its rate, so a "
+            f"{_FAIL} on these rows compares orders of magnitude, not a controller's failure "
+            "(see `executive/evaluation/metrics.py`).")
+
+
+def _label(key: str, label: str) -> str:
+    return f"**{label}** {_DAGGER}" if key in RATE_DEPENDENT else f"**{label}**"
+
+
+def _eval_rate(runs: Sequence[Any]) -> float | None:
+    return next((m.get("eval_rate_hz") for r in runs if (m := r.metrics or {}).get("eval_rate_hz")), None)
 
 
 # --------------------------------------------------------------------------------------
@@ -264,12 +288,15 @@ def _paper_layout(cells: Sequence[Cell], runs: Sequence[RunLike], render: Callab
             label, key_axes = PAPER_ROWS[key]
             th = paper.THRESHOLDS.get(key)
             for k, run in enumerate(runs):
-                row = [f"**{label}**" if k == 0 else "", run.controller.upper()]
+                row = [_label(key, label) if k == 0 else "", run.controller.upper()]
                 row += [render(index[(key, run.controller, a)]) for a in (*key_axes, "max")]
                 if with_threshold:
                     row.append(("—" if th is None else f"< {th:.0e}") if k == 0 else "")
                 rows.append(row)
-        blocks.append(_md_table(header, rows, ["l", "l", *["r"] * (len(header) - 2)]))
+        table = _md_table(header, rows, ["l", "l", *["r"] * (len(header) - 2)])
+        if RATE_DEPENDENT & set(keys):
+            table += "\n\n" + rate_caveat(_eval_rate(runs))
+        blocks.append(table)
     return "\n\n".join(blocks)
 
 
@@ -303,11 +330,12 @@ def headline(cells: Sequence[Cell], runs: Sequence[RunLike]) -> str:
     for key, (label, _axes) in PAPER_ROWS.items():
         for k, run in enumerate(runs):
             c = index[(key, run.controller, "max")]
-            rows.append([f"**{label}**" if k == 0 else "", run.controller.upper(), _fmt(c.value) + _mark(c),
+            rows.append([_label(key, label) if k == 0 else "", run.controller.upper(), _fmt(c.value) + _mark(c),
                          _fmt(c.paper_simulation), "—" if c.ratio is None else f"{c.ratio:.3g}",
                          "—" if c.threshold is None else f"< {c.threshold:.0e}"])
-    return _md_table(["metric (max over axes)", "controller", "ours", "paper (simulation)", "ours / paper",
-                      "threshold"], rows, ["l", "l", "r", "r", "r", "r"])
+    table = _md_table(["metric (max over axes)", "controller", "ours", "paper (simulation)", "ours / paper",
+                       "threshold"], rows, ["l", "l", "r", "r", "r", "r"])
+    return table + "\n\n" + rate_caveat(_eval_rate(runs))
 
 
 def comparison_markdown(runs: Sequence[RunLike], *, context: Sequence[tuple[str, str]] = (),
@@ -320,7 +348,7 @@ def comparison_markdown(runs: Sequence[RunLike], *, context: Sequence[tuple[str,
         images: paths relative to the markdown file, shown at the end.
     """
     cells = metric_cells(runs)
-    rate = next((m.get("eval_rate_hz") for r in runs if (m := r.metrics or {}).get("eval_rate_hz")), None)
+    rate = _eval_rate(runs)
     out = ["# Controller comparison", ""]
     out += [f"- **{k}:** {v}" for k, v in context]
     out += ["", "## 1. Outcome of every step", "", success_matrix(runs), "",

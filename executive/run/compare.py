@@ -49,6 +49,7 @@ class Comparison:
         files: every file written, markdown and CSV first (none without a report directory).
         interrupted: the user stopped the comparison (Ctrl-C).
         wall_time_s: the whole comparison, s.
+        write_errors: one line per file that could not be written (disk full …); the runs are kept.
     """
 
     runs: list[RunResult] = field(default_factory=list)
@@ -56,6 +57,7 @@ class Comparison:
     files: list[Path] = field(default_factory=list)
     interrupted: bool = False
     wall_time_s: float = 0.0
+    write_errors: list[str] = field(default_factory=list)
 
     @property
     def complete(self) -> bool:
@@ -71,11 +73,14 @@ class Comparison:
         return headline(metric_cells(self.runs), self.runs)
 
 
-def _progress(name: str, log: Callable[[str], None] | None) -> Callable[[str, Event], None] | None:
+def _progress(name: str, log: Callable[[str], None] | None,
+              hook: Callable[[str, Event], None] | None = None) -> Callable[[str, Event], None] | None:
     if log is None:
-        return None
+        return hook
 
     def progress(path: str, event: Event) -> None:
+        if hook is not None:
+            hook(path, event)
         parts = path.split("/")
         if isinstance(event, Entered) and len(parts) == 3:
             log(f"[{name:6s} t = {event.t:7.2f} s] {parts[1]:16s} {parts[2]}")
@@ -89,7 +94,8 @@ def _progress(name: str, log: Callable[[str], None] | None) -> Callable[[str, Ev
 
 def compare(task: TaskSpec, *, controllers: Sequence[str] = CONTROLLER_NAMES, seed: int | None = None,
             report_dir: str | Path | None = None, keyframes: bool = True,
-            log: Callable[[str], None] | None = None) -> Comparison:
+            log: Callable[[str], None] | None = None, progress: Callable[[str, Event], None] | None = None,
+            ) -> Comparison:
     """Run ``controllers`` one after the other on ``task`` (same seed, same cell) and write the comparison.
 
     Args:
@@ -97,6 +103,10 @@ def compare(task: TaskSpec, *, controllers: Sequence[str] = CONTROLLER_NAMES, se
         report_dir: output directory (created); ``None`` writes nothing.
         keyframes: render each step's end state (``<controller>/keyframes/<step>.png``).
         log: receives one progress line per state entry / step exit; ``None`` for silence.
+        progress: also called with every (path, event) of every run (the CLI's Ctrl-C guard).
+
+    A file that cannot be written (``OSError``: disk full, directory gone) is recorded in
+    :attr:`Comparison.write_errors`; the runs go on and are returned.
     """
     wall0 = time.perf_counter()
     if seed is not None:
@@ -108,7 +118,8 @@ def compare(task: TaskSpec, *, controllers: Sequence[str] = CONTROLLER_NAMES, se
         recorder = KeyframeRecorder(out / name / "keyframes") if keyframes and out is not None else None
         t0 = time.perf_counter()
         try:
-            result = run_task(task, controller=name, progress=_progress(name, log), keyframes=recorder)
+            result = run_task(task, controller=name, progress=_progress(name, log, progress),
+                              keyframes=None if recorder is None else _guarded(recorder, cmp.write_errors))
         except ExecutiveError as exc:  # a fault: this run could not run; the others still do
             cmp.errors[name] = str(exc)
             result = not_run(task.with_controller(name), Reason.NUMERICAL_FAULT, str(exc),
@@ -121,16 +132,32 @@ def compare(task: TaskSpec, *, controllers: Sequence[str] = CONTROLLER_NAMES, se
                              wall_time_s=time.perf_counter() - t0)
         cmp.runs.append(result)
         if out is not None:
-            cmp.files.append(write_report(result.report(), out / name))
+            try:
+                cmp.files.append(write_report(result.report(), out / name))
+            except OSError as exc:
+                cmp.write_errors.append(f"{out / name / 'report.json'}: {exc.strerror or exc}")
         if recorder is not None:
             keyframe_paths += list(recorder.written.values())
         if cmp.interrupted or result.interrupted:
             cmp.interrupted = True
             break
     if out is not None:
-        _write(cmp, task, out, keyframe_paths)
+        try:
+            _write(cmp, task, out, keyframe_paths)
+        except OSError as exc:
+            cmp.write_errors.append(f"{getattr(exc, 'filename', None) or out}: {exc.strerror or exc}")
     cmp.wall_time_s = time.perf_counter() - wall0
     return cmp
+
+
+def _guarded(recorder: KeyframeRecorder, errors: list[str]) -> Callable[..., None]:
+    """The keyframe callback, with a failed image write recorded instead of ending the run."""
+    def keyframes(episode, step_name: str) -> None:
+        try:
+            recorder(episode, step_name)
+        except OSError as exc:
+            errors.append(f"keyframe {step_name}: {exc.strerror or exc}")
+    return keyframes
 
 
 def _write(cmp: Comparison, task: TaskSpec, out: Path, keyframe_paths: list[Path]) -> None:

@@ -32,23 +32,38 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Annotated, Any, Literal, Self, Union
+from typing import Annotated, Any, Literal, Union
 
-from pydantic import Discriminator, Field, Tag, model_validator
+from pydantic import Discriminator, Field, Tag
 
-from executive.task.types import Frozen, NonNegFloat, PosFloat, Vec3, Vec6
+from executive.task.types import Frozen, span
 
-__all__ = ["Gain", "SMCGains", "NMBSMCGains", "PIDGains", "GAINS", "CONTROLLER_NAMES", "MBSMCSpec", "NMBSMCSpec",
+__all__ = ["GAIN_MAX", "Gain", "PosGain", "NonNegGain", "SMCGains", "NMBSMCGains", "PIDGains", "GAINS", "CONTROLLER_NAMES", "MBSMCSpec", "NMBSMCSpec",
            "PIDSpec", "ControllerSpec", "controller_spec", "ForcePulseSpec", "PlantSpec"]
 
-Six = Vec6
-#: a gain: one value for every joint, or one per joint (θ1…θ6)
-Gain = float | Six
-NonNegSix = tuple[NonNegFloat, NonNegFloat, NonNegFloat, NonNegFloat, NonNegFloat, NonNegFloat]
+#: The largest gain a task may set: 1e6 (the paper's are ≤ 1e3, the PSO's ≤ 4e3); beyond it a 1e-5 rad
+#: encoder noise alone commands more than the 150 N·m the joints have, so nothing is controlled any more.
+GAIN_MAX = 1e6
+_Pos = Annotated[float, Field(gt=0, le=GAIN_MAX)]
+_NonNeg = Annotated[float, Field(ge=0, le=GAIN_MAX)]
+#: a gain: one value for every joint, or one per joint (θ1…θ6); each ≤ GAIN_MAX
+Gain = float | tuple[float, float, float, float, float, float]
+PosGain = _Pos | tuple[_Pos, _Pos, _Pos, _Pos, _Pos, _Pos]  #: an SMC gain: each > 0
+NonNegGain = _NonNeg | tuple[_NonNeg, _NonNeg, _NonNeg, _NonNeg, _NonNeg, _NonNeg]  #: a PID gain: each ≥ 0
 
 
-def _values(g: Gain) -> tuple[float, ...]:
-    return (g,) if isinstance(g, (int, float)) else tuple(g)
+def _gain(what: str, unit: str, positive: bool) -> Any:
+    sign = "> 0" if positive else "≥ 0"
+    return Field(description=f"{what}{f' ({unit})' if unit else ''}: one value for every joint or six (θ1…θ6); each {sign} and "
+                             f"≤ {GAIN_MAX:g}: beyond it encoder noise alone saturates the joints",
+                 json_schema_extra={"unit": unit})
+
+
+def _six(lo: float, hi: float, unit: str, what: str, why: str) -> Any:
+    item = Annotated[float, Field(ge=lo, le=hi)]
+    return Annotated[tuple[item, item, item, item, item, item],
+                     Field(description=f"{what} (θ1…θ6, {unit}); each {lo:g}–{hi:g} {unit}: {why}",
+                           json_schema_extra={"unit": unit})]
 
 
 class SMCGains(Frozen):
@@ -59,16 +74,9 @@ class SMCGains(Frozen):
     every threshold on the default task.
     """
 
-    P1: Gain = 100.0  #: position weight of the surface (1/s when P2 = 1)
-    P2: Gain = 1.0  #: velocity weight of the surface (dimensionless here)
-    P3: Gain = 60.0  #: switching gain (rad/s² after division by P2, via M for MBSMC; N·m for NMBSMC)
-
-    @model_validator(mode="after")
-    def _positive(self) -> Self:
-        for k in ("P1", "P2", "P3"):
-            if min(_values(getattr(self, k))) <= 0:
-                raise ValueError(f"{k}: must be > 0, got {getattr(self, k)}")
-        return self
+    P1: Annotated[PosGain, _gain("position weight of the surface (with P2 = 1)", "1/s", True)] = 100.0
+    P2: Annotated[PosGain, _gain("velocity weight of the surface", "", True)] = 1.0
+    P3: Annotated[PosGain, _gain("switching gain (after division by P2, through M(q))", "rad/s²", True)] = 60.0
 
 
 class NMBSMCGains(SMCGains):
@@ -79,9 +87,11 @@ class NMBSMCGains(SMCGains):
     Reproduce: ``python -m executive.control.tune --controller nmbsmc --particles 10 --iterations 10``.
     """
 
-    P1: Gain = (9.481, 9.481, 9.481, 12.93, 12.93, 12.93)
-    P2: Gain = (0.02863, 0.02863, 0.02863, 0.03414, 0.03414, 0.03414)
-    P3: Gain = (1000.0, 1000.0, 1000.0, 20.19, 20.19, 20.19)
+    P1: Annotated[PosGain, _gain("position weight of the surface", "N·m/rad", True)] = (
+        9.481, 9.481, 9.481, 12.93, 12.93, 12.93)
+    P2: Annotated[PosGain, _gain("velocity weight of the surface", "N·m·s/rad", True)] = (
+        0.02863, 0.02863, 0.02863, 0.03414, 0.03414, 0.03414)
+    P3: Annotated[PosGain, _gain("switching gain", "N·m", True)] = (1000.0, 1000.0, 1000.0, 20.19, 20.19, 20.19)
 
 
 class PIDGains(Frozen):
@@ -95,17 +105,12 @@ class PIDGains(Frozen):
     --iterations 10``.
     """
 
-    kp: Gain = (3790.0, 3790.0, 3790.0, 155.6, 155.6, 155.6)
-    ki: Gain = (381.1, 381.1, 381.1, 206.6, 206.6, 206.6)
-    kd: Gain = (118.7, 118.7, 118.7, 0.4962, 0.4962, 0.4962)
-    derivative_cutoff: PosFloat = 200.0  #: first-order filter on the measured velocity (Hz)
-
-    @model_validator(mode="after")
-    def _non_negative(self) -> Self:
-        for k in ("kp", "ki", "kd"):
-            if min(_values(getattr(self, k))) < 0:
-                raise ValueError(f"{k}: must be ≥ 0, got {getattr(self, k)}")
-        return self
+    kp: Annotated[NonNegGain, _gain("proportional gain", "N·m/rad", False)] = (3790.0, 3790.0, 3790.0, 155.6, 155.6, 155.6)
+    ki: Annotated[NonNegGain, _gain("integral gain", "N·m/(rad·s)", False)] = (381.1, 381.1, 381.1, 206.6, 206.6, 206.6)
+    kd: Annotated[NonNegGain, _gain("derivative gain", "N·m·s/rad", False)] = (118.7, 118.7, 118.7, 0.4962, 0.4962, 0.4962)
+    derivative_cutoff: Annotated[float, span(0, 5000, "Hz", "first-order filter on the measured velocity",
+                                             "below the Nyquist frequency of the fastest (10 kHz) control rate",
+                                             lo_open=True)] = 200.0
 
 
 #: The gains model of every registered law, by the name task files and the CLI use.
@@ -138,7 +143,7 @@ class PIDSpec(Frozen):
 def _controller_tag(v: Any) -> str:
     """The law a ``controller`` section names; a section without ``name`` is the default MBSMC."""
     name = v.get("name", "mbsmc") if isinstance(v, dict) else getattr(v, "name", "mbsmc")
-    return name if name in GAINS else "unknown"
+    return name if isinstance(name, str) and name in GAINS else "unknown"  # a list or mapping is no name either
 
 
 #: The ``controller`` section: which registered law runs, and its gains (each law's own model,
@@ -165,9 +170,12 @@ def controller_spec(name: str, gains: Frozen | None = None) -> MBSMCSpec | NMBSM
 class ForcePulseSpec(Frozen):
     """A force applied at the TCP (world frame) from ``t`` for ``duration`` seconds."""
 
-    t: NonNegFloat  #: s after the tracking loop starts
-    duration: PosFloat  #: s
-    force: Vec3  #: N, world frame
+    t: Annotated[float, span(0, 3600, "s", "start after the tracking loop starts", "within an hour's run")]
+    duration: Annotated[float, span(0, 60, "s", "how long it pushes", "a brush to a lean", lo_open=True)]
+    force: Annotated[tuple[Annotated[float, Field(ge=-500, le=500)], Annotated[float, Field(ge=-500, le=500)],
+                           Annotated[float, Field(ge=-500, le=500)]],
+                     Field(description="the push at the TCP (N, world frame x, y, z); each within ±500 N: a person "
+                                       "leaning on the arm pushes ≈ 100–300 N", json_schema_extra={"unit": "N"})]
 
 
 class PlantSpec(Frozen):
@@ -176,16 +184,28 @@ class PlantSpec(Frozen):
     #: an emulated payload (kg) for runs with nothing physical in the hand (tuning, bench/controllers.py):
     #: the plant applies its weight and inertial force at the TCP. The executive carries the real
     #: vessel in PyBullet and requires 0 here.
-    payload_mass: NonNegFloat = 0.0
-    payload_com_tcp: Vec3 = (0.0, 0.0, 0.0)  #: its centre of mass in the TCP frame (m)
-    model_payload_mass: NonNegFloat = 0.0  #: what the controller's model believes it holds (kg)
-    link_mass_scale: PosFloat = 1.05  #: plant link masses and inertias ÷ the URDF's
-    viscous: NonNegSix = (0.5, 0.5, 0.3, 0.05, 0.05, 0.005)  #: N·m·s/rad
-    coulomb: NonNegSix = (0.5, 0.5, 0.3, 0.05, 0.05, 0.005)  #: N·m
-    encoder_noise: NonNegFloat = 1e-5  #: std of the measured joint angle (rad)
-    velocity_noise: NonNegFloat = 5e-4  #: std of the measured joint velocity (rad/s)
-    delay_cycles: Annotated[int, Field(ge=0, le=50)] = 1  #: whole control cycles between command and joint
-    pulses: tuple[ForcePulseSpec, ...] = (ForcePulseSpec(t=5.0, duration=0.1, force=(3.0, 0.0, 0.0)),)
+    payload_mass: Annotated[float, span(0, 5, "kg", "an emulated payload at the TCP (0 in a task)",
+                                        "the UR5e's rated payload is 5 kg")] = 0.0
+    payload_com_tcp: Annotated[tuple[Annotated[float, Field(ge=-0.5, le=0.5)], Annotated[float, Field(ge=-0.5, le=0.5)],
+                                     Annotated[float, Field(ge=-0.5, le=0.5)]],
+                               Field(description="the payload's centre of mass in the TCP frame (m); each within "
+                                                 "±0.5 m: something held in the fingers", json_schema_extra={"unit": "m"})
+                               ] = (0.0, 0.0, 0.0)
+    model_payload_mass: Annotated[float, span(0, 5, "kg", "what the controller's model believes it holds",
+                                              "the UR5e's rated payload is 5 kg")] = 0.0
+    link_mass_scale: Annotated[float, span(0.5, 2.0, "", "plant link masses and inertias ÷ the URDF's",
+                                           "CAD-vs-real spreads are ±10 %; a factor 2 either way is another arm")] = 1.05
+    viscous: _six(0, 100, "N·m·s/rad", "viscous joint friction", "0 to a brake") = (0.5, 0.5, 0.3, 0.05, 0.05, 0.005)
+    coulomb: _six(0, 50, "N·m", "Coulomb joint friction", "0 to a third of the large joints' 150 N·m") = (
+        0.5, 0.5, 0.3, 0.05, 0.05, 0.005)
+    encoder_noise: Annotated[float, span(0, 0.01, "rad", "std of the measured joint angle",
+                                         "a 19-bit encoder is 1e-5 rad; 0.01 rad is a broken one")] = 1e-5
+    velocity_noise: Annotated[float, span(0, 1, "rad/s", "std of the measured joint velocity",
+                                          "0 to a third of the rated π rad/s")] = 5e-4
+    delay_cycles: Annotated[int, Field(ge=0, le=50, description="whole control cycles between command and joint; "
+                                                                "0–50: 50 ms would make any law here unstable")] = 1
+    pulses: Annotated[tuple[ForcePulseSpec, ...], Field(max_length=100, description="pushes at the TCP (at most 100)")
+                      ] = (ForcePulseSpec(t=5.0, duration=0.1, force=(3.0, 0.0, 0.0)),)
 
     @classmethod
     def ideal(cls) -> "PlantSpec":

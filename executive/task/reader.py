@@ -65,13 +65,14 @@ def _at(mark: Any) -> str:
 
 
 def format_loc(loc: tuple[Any, ...]) -> str:
-    """A key path as the project writes it: ``a.b[2].c`` (empty or unprintable keys quoted)."""
+    """A key path as the project writes it: ``a.b[2].c`` (empty or unprintable keys quoted, long ones cut)."""
     out = ""
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
         else:
-            out += ("." if out else "") + (part if part.isprintable() and part else repr(part))
+            key = part if part.isprintable() and part and len(part) <= 64 else _short(part)
+            out += ("." if out else "") + key
     return out
 
 

@@ -9,6 +9,7 @@ a key that is not in the schema is an error, never ignored.
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal, Self
@@ -17,10 +18,11 @@ from pydantic import Field, PrivateAttr, model_validator
 
 from executive.errors import SpecError
 from executive.task.control import MBSMCSpec, ControllerSpec, PlantSpec, controller_spec
+from executive.task.layout import check_task
 from executive.task.loader import load_yaml, validate
 from executive.task.motion import CartesianSpec, PlanningConfig, SmoothingConfig
 from executive.task.scene import SceneSpec, SimSpec
-from executive.task.types import Frozen, PosFloat
+from executive.task.types import Frozen, Invalid, span
 
 __all__ = ["STEP_NAMES", "StepName", "PolicySpec", "StepSpec", "SafetySpec", "TaskSpec", "load_task"]
 
@@ -35,38 +37,57 @@ class PolicySpec(Frozen):
     In YAML: ``abort`` or ``{retry: 2}``.
     """
 
-    mode: Literal["abort", "retry"] = "abort"
-    times: Annotated[int, Field(ge=0, le=10)] = 0
+    mode: Literal["abort", "retry"] = Field("abort", description="abort: stop and hold; retry: run the step again")
+    times: Annotated[int, Field(ge=0, le=10, description="retries after the first attempt (retry only); 1–10: "
+                                                         "each retry replans from where the last one stopped")] = 0
 
     @model_validator(mode="before")
     @classmethod
     def _short_forms(cls, v: Any) -> Any:
-        if v == "abort":
+        if isinstance(v, str) and v == "abort":
             return {"mode": "abort"}
         if isinstance(v, dict) and set(v) == {"retry"}:
-            return {"mode": "retry", "times": v["retry"]}
+            n = v["retry"]
+            if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 10:
+                raise Invalid("retry", f"must be an integer from 1 to 10, got {n!r}")
+            return {"mode": "retry", "times": n}
         if isinstance(v, str):
-            raise ValueError(f"must be 'abort' or {{retry: N}}, got {v!r}")
+            raise Invalid("", f"must be 'abort' or {{retry: N}}, got {v!r}")
         return v
 
     @model_validator(mode="after")
     def _consistent(self) -> Self:
         if self.mode == "retry" and self.times < 1:
-            raise ValueError(f"retry: must be ≥ 1, got {self.times}")
+            raise Invalid("retry", f"must be ≥ 1, got {self.times}")
         return self
+
+    @classmethod
+    def __get_pydantic_json_schema__(cls, core_schema: Any, handler: Any) -> dict[str, Any]:
+        full = handler(core_schema)
+        return {"anyOf": [{"const": "abort"},
+                          {"type": "object", "properties": {"retry": {"type": "integer", "minimum": 1, "maximum": 10,
+                                                      "description": "run a failed step again up to N more times"}},
+                           "required": ["retry"], "additionalProperties": False}, full],
+                "description": "abort, or {retry: N} (1 ≤ N ≤ 10)"}
 
 
 class StepSpec(Frozen):
     """One step of the task; in YAML a bare name or ``{name: …, on_failure: …, timeout: …}``."""
 
-    name: StepName
-    on_failure: PolicySpec | None = None  #: overrides the task's failure_policy for this step
-    timeout: PosFloat = 90.0  #: simulated seconds the step may take
+    name: StepName = Field(description=f"the step: one of {', '.join(STEP_NAMES)}")
+    on_failure: PolicySpec | None = Field(None, description="overrides the task's failure_policy for this step")
+    timeout: Annotated[float, span(0, 3600, "s", "simulated time the step may take",
+                                   "a step takes 5–40 s; an hour is surely a mistake", lo_open=True)] = 90.0
 
     @model_validator(mode="before")
     @classmethod
     def _bare_name(cls, v: Any) -> Any:
         return {"name": v} if isinstance(v, str) else v
+
+    @classmethod
+    def __get_pydantic_json_schema__(cls, core_schema: Any, handler: Any) -> dict[str, Any]:
+        full = handler(core_schema)
+        return {"anyOf": [{"enum": list(STEP_NAMES)}, full], "description": "a step name, or {name, on_failure, timeout}"}
 
 
 class SafetySpec(Frozen):
@@ -87,21 +108,33 @@ class SafetySpec(Frozen):
     * ``saturation_time``: continuous torque saturation that aborts the step (s).
     """
 
-    spill_tilt_deg: Annotated[float, Field(gt=0, lt=90)] = 20.0  #: degrees
-    vessel_tilt_deg: Annotated[float, Field(gt=0, lt=90)] = 10.0  #: degrees
-    glass_force: PosFloat = 40.0  #: N
-    grip_force: PosFloat = 70.0  #: N per finger
-    handle_force: PosFloat = 35.0  #: N
-    tracking_error: PosFloat = 0.05  #: rad
-    saturation_time: PosFloat = 0.25  #: s
-    acceleration_filter: PosFloat = 10.0  #: Hz; low-pass on the vessel's acceleration (a liquid's slosh modes are 3–6 Hz)
-    hold_after_abort: Annotated[float, Field(ge=0)] = 1.0  #: s the arm holds position after an abort
+    spill_tilt_deg: Annotated[float, span(0, 90, "°", "liquid surface's effective tilt limit",
+                                          "beyond 90° the vessel is upside down", lo_open=True, hi_open=True)] = 20.0
+    vessel_tilt_deg: Annotated[float, span(0, 90, "°", "the glass's tilt limit",
+                                           "beyond 90° the vessel is on its side", lo_open=True, hi_open=True)] = 10.0
+    glass_force: Annotated[float, span(0, 500, "N", "contact force on the glass from anything but the fingers",
+                                       "thin borosilicate breaks far below 500 N", lo_open=True)] = 40.0
+    grip_force: Annotated[float, span(0, 500, "N", "squeeze per finger that aborts",
+                                      "the Hand-E squeezes at most 185 N", lo_open=True)] = 70.0
+    handle_force: Annotated[float, span(0, 500, "N", "largest force the arm may apply to the sash handle",
+                                        "a sash is designed for ≤ 22.2 N (ADA §309.4); 500 N would break one",
+                                        lo_open=True)] = 35.0
+    tracking_error: Annotated[float, span(0, math.pi, "rad", "joint tracking error that aborts the step",
+                                          "half a turn is no longer tracking", lo_open=True)] = 0.05
+    saturation_time: Annotated[float, span(0, 10, "s", "continuous torque saturation that aborts the step",
+                                           "a saturated arm is out of control within seconds", lo_open=True)] = 0.25
+    acceleration_filter: Annotated[float, span(0, 500, "Hz", "low-pass on the vessel's acceleration",
+                                               "a liquid's slosh modes are 3–6 Hz; 500 Hz is 1 kHz's Nyquist",
+                                               lo_open=True)] = 10.0
+    hold_after_abort: Annotated[float, span(0, 60, "s", "the arm holds position after an abort",
+                                            "0 to a minute")] = 1.0
 
 
 class TaskSpec(Frozen):
     """A whole task file."""
 
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[int, Field(ge=0, lt=2**64, description="the one seed every random stream is spawned from; "
+                                                          "0 ≤ seed < 2⁶⁴ (an unsigned 64-bit integer)")] = 0
     sim: SimSpec = SimSpec()
     scene: SceneSpec
     controller: ControllerSpec = MBSMCSpec()
@@ -110,7 +143,8 @@ class TaskSpec(Frozen):
     cartesian: CartesianSpec = CartesianSpec()
     plant: PlantSpec = PlantSpec(payload_mass=0.0)
     safety: SafetySpec = SafetySpec()
-    steps: Annotated[tuple[StepSpec, ...], Field(min_length=1)]
+    steps: Annotated[tuple[StepSpec, ...], Field(min_length=1, max_length=len(STEP_NAMES),
+                                                 description="the steps to run, in order, each at most once")]
     failure_policy: PolicySpec = PolicySpec()
 
     @model_validator(mode="after")
@@ -118,17 +152,12 @@ class TaskSpec(Frozen):
         names = [s.name for s in self.steps]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
-            raise ValueError(f"steps: each step may appear once, repeated: {', '.join(dup)}")
+            raise Invalid("steps", f"each step may appear once, repeated: {', '.join(dup)}, got {names}")
         if self.plant.payload_mass > 0:
-            raise ValueError(
-                "plant.payload_mass: must be 0 in a task (the executive carries the real vessel; "
-                "use plant.model_payload_mass for what the controller's model believes)"
-            )
-        if self.cartesian.window_opening > self.scene.station.sash.travel:
-            raise ValueError(
-                f"cartesian.window_opening: must be ≤ the sash travel {self.scene.station.sash.travel} m, "
-                f"got {self.cartesian.window_opening}"
-            )
+            raise Invalid("plant.payload_mass",
+                          "must be 0 in a task (the executive carries the real vessel; use plant.model_payload_mass "
+                          f"for what the controller's model believes), got {self.plant.payload_mass}")
+        check_task(self)  # step order, sash openings, the handle within reach
         return self
 
     _source: str = PrivateAttr(default="<memory>")
@@ -156,8 +185,8 @@ class TaskSpec(Frozen):
 
     def with_seed(self, seed: int) -> "TaskSpec":
         """The same task with another seed (every random stream is spawned from it)."""
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ValueError(f"seed: must be an integer ≥ 0, got {seed!r}")
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
+            raise ValueError(f"seed: must be an integer ≥ 0 and < 2^64, got {seed!r}")
         return self if seed == self.seed else self._derived(seed=seed)
 
     def updated(self, changes: Mapping[str, Any]) -> "TaskSpec":

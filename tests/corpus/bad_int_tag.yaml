@@ -1,0 +1,2 @@
+# corpus: a tag its value does not fit
+seed: !!int seven

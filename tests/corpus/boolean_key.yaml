@@ -1,0 +1,3 @@
+# corpus: a boolean as a key
+sim:
+  true: 0.001

@@ -1,0 +1,2 @@
+# corpus: an application tag
+seed: !seed 7

@@ -1,0 +1,1 @@
+# corpus: nothing but this comment

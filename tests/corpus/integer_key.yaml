@@ -1,0 +1,3 @@
+# corpus: a number as a key
+sim:
+  1: 0.001

@@ -1,0 +1,3 @@
+# corpus: null as a key
+sim:
+  ~: 0.001

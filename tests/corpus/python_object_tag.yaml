@@ -1,0 +1,2 @@
+# corpus: PyYAML's code-execution tag
+seed: !!python/object:os.system echo

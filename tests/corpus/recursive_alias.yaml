@@ -1,0 +1,3 @@
+# corpus: an alias inside its own anchor
+sim: &a
+  x: *a

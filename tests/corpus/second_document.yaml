@@ -1,0 +1,4 @@
+# corpus: two documents
+seed: 7
+---
+seed: 8

@@ -1,0 +1,3 @@
+# corpus: a tab as indentation
+sim:
+	time_step: 0.001

@@ -1,0 +1,3 @@
+# corpus: a list at the top
+- open_window
+- close_window

@@ -1,0 +1,2 @@
+# corpus: null at the top
+~

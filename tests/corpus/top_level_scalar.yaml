@@ -1,0 +1,2 @@
+# corpus: a scalar at the top
+open_window

@@ -1,0 +1,2 @@
+# corpus: an unclosed [
+steps: [open_window, grasp_vessel

@@ -1,0 +1,2 @@
+# corpus: an alias never anchored
+seed: *nothing
