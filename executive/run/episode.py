@@ -114,7 +114,11 @@ class Episode:
         self.plan_time = 0.0  #: planning wall time accumulated by the current step (s)
         self.step_deadline = math.inf  #: simulated time the current step must end by (s)
         self.step_name = ""
+        self.substate_name = ""  #: the sub-state running now (set by the runner as it enters one)
         self.peak_handle_force = 0.0  #: largest hand force on the sash handle in the current step (N)
+        #: called as ``frame(episode)`` every ``frame_every`` control cycles (a video recorder), or None
+        self.frame: Callable[["Episode"], None] | None = None
+        self.frame_every = 100
         self._checkers: dict[tuple, CollisionChecker] = {}
         self._carry_failure = Outcome.fail(Reason.NO_PLAN, "no upright carry path")
         self.controller.reset()
@@ -325,8 +329,11 @@ class Episode:
         ctrl = self.controller
         sample, limits, holding, deadline = mon.sample, mon.check, self.vessel_in_hand, self.step_deadline
         axes, accs, glass, grip = log.vessel_axis, log.vessel_acc, log.glass_force, log.grip_force
+        frame, every = self.frame, self.frame_every
 
         def cycle(q: np.ndarray, q_ref: np.ndarray) -> Outcome | None:
+            if frame is not None and world.steps % every == 0:
+                frame(self)
             s = sample()
             i = log.n - 1  # the row the loop just recorded
             axes[i], accs[i], glass[i], grip[i] = s.axis, s.acceleration, s.glass_force, s.grip_force

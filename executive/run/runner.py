@@ -20,7 +20,7 @@ from executive.evaluation.metrics import RunLog, evaluate_run
 from executive.outcome import Reason
 from executive.robot import FINGER_LINKS, TORQUE_LIMITS
 from executive.run.episode import Episode
-from executive.run.machine import Event, Exited, Trace, run
+from executive.run.machine import Entered, Event, Exited, Trace, run
 from executive.run.result import RunResult, StepResult, SubResult
 from executive.run.steps import build_task
 from executive.sim.model import ArmModel
@@ -55,6 +55,8 @@ def run_task(task: TaskSpec, *, controller: str | None = None, gui: bool = False
 
     def on_transition(path: str, event: Event) -> None:
         parts = path.split("/")
+        if isinstance(event, Entered) and len(parts) == 3:
+            ep.substate_name = parts[2]
         if isinstance(event, Exited) and len(parts) == 2 and event.record.outcome.reason is not Reason.SKIPPED:
             plan_times[parts[1]] = plan_times.get(parts[1], 0.0) + ep.plan_time
             if keyframes is not None:
