@@ -116,10 +116,12 @@ def test_the_import_graph_has_no_cycle():
     assert not cycles, cycles
 
 
-def test_only_the_world_imports_pybullet():
+def test_only_the_sim_adaptor_imports_pybullet_and_only_the_world_uses_it():
     """The simulator has one adaptor, so a model, a planner or a metric can never touch physics state."""
     users = sorted(m for m, p in MODULES.items() if any(n == "pybullet" or n.startswith("pybullet.") for n in _imports(p)))
-    assert users == ["executive.sim.world"], users
+    assert users == ["executive.sim.bullet"], users
+    via = sorted(m for m, p in MODULES.items() if "executive.sim.bullet" in _imports(p))
+    assert via == ["executive.sim.world"], via
 
 
 def test_evaluation_is_pure_and_matplotlib_loads_only_in_the_plots():

@@ -36,12 +36,12 @@ def test_the_vessel_rests_on_the_station_floor_and_its_weight_is_the_contact_for
         for _ in range(200):
             q, _ = world.arm_state()
             world.step(model.gravity(q))
-        f = world.net_contact_force("vessel", "station")
+        f = _net_force(world, "vessel", "station")
         p, R = world.body_pose("vessel")
-        v, w = world.body_velocity("vessel")
+        v = np.array(world.axis_and_velocity("vessel")[1])
     m = vessel_inertia(layout.spec)[0]
     assert abs(f[2] - m * 9.81) < 0.01 * m * 9.81 and np.linalg.norm(f[:2]) < 0.05, f"contact force {f} N"
-    np.testing.assert_allclose(p, layout.vessel_home_W, atol=1.5e-3)  # Bullet's collision margin
+    np.testing.assert_allclose(p, layout.vessel_home_W, atol=1e-4)  # a true cylinder: no collision margin to rest on
     assert R[2, 2] > 0.99999 and np.linalg.norm(v) < 1e-4
 
 
@@ -119,11 +119,16 @@ def test_the_monitors_cheap_axis_read_equals_the_rotation_matrix(layout):
 
 
 def test_the_cheap_force_read_equals_the_full_contact_sum(layout):
-    """force_on (the per-cycle read) is the same physics as net_contact_force: the floor carries the vessel's weight."""
+    """force_on (the per-cycle read) is the same physics as the full contact list: the floor carries the vessel's weight."""
     model = ArmModel()
     with World(layout, sim_spec()) as world:
         for _ in range(50):
             q, _ = world.arm_state()
             world.step(model.gravity(q))
         np.testing.assert_allclose(world.force_on("vessel", "station", "station_frame"),
-                                   world.net_contact_force("vessel", "station"), atol=1e-9)
+                                   _net_force(world, "vessel", "station"), atol=1e-9)
+
+
+def _net_force(world, body_a: str, body_b: str) -> np.ndarray:
+    """Total contact force (N, world) that ``body_b`` exerts on ``body_a``: normal + friction, from the full contact list."""
+    return sum((c.normal_force * c.normal + c.friction_force for c in world.contacts(body_a, body_b)), np.zeros(3))

@@ -1,4 +1,4 @@
-"""The physics world: the only module that imports PyBullet.
+"""The physics world: the lab cell in PyBullet (through :mod:`executive.sim.bullet`, the one adaptor).
 
 Builds the lab cell from a :class:`~executive.sim.scene.SceneLayout`, drives the UR5e's six
 joints by torque only (PyBullet's default velocity motors disabled, commands saturated at
@@ -14,70 +14,22 @@ What is physical here:
   configured deficit), its viscous damping the URDF's joint damping.
 * Nothing is teleported once a task runs: :meth:`World.reset_arm` exists for setting up a
   scene before the clock starts and refuses once it has.
-
-Where the plant may differ from the controller's model (as a real robot does), the knobs
-live here: link-mass scaling and joint friction, applied to PyBullet only.
+Plant-only knobs (the controller's model never sees them): link-mass scaling, joint friction.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import time as _time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
-
-def _import_pybullet():
-    """Import PyBullet without its C-level "pybullet build time" banner on stderr.
-
-    A one-line error must stay one line: point file descriptor 2 at /dev/null for the
-    import, flush C's buffers, then put it back.
-    """
-    import ctypes
-    import sys
-
-    sys.stderr.flush()
-    saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, 2)
-    try:
-        import pybullet
-    finally:
-        ctypes.CDLL(None).fflush(None)
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(devnull)
-    return pybullet
-
-
-pb = _import_pybullet()
-
-
-def _check_display() -> None:
-    """PyBullet's GUI ends the whole process (exit 1, C output on stdout) when it cannot reach the
-    X server, so the display is opened here first, through Xlib, and refused with one line."""
-    import ctypes
-    import ctypes.util
-
-    name = os.environ.get("DISPLAY")
-    if not name:
-        raise SimulatorError("--gui needs a display (DISPLAY is not set); run without --gui for headless DIRECT mode")
-    lib = ctypes.util.find_library("X11")
-    if lib is None:
-        raise SimulatorError(f"--gui: no Xlib on this machine to open the display {name!r}; run without --gui")
-    x11 = ctypes.CDLL(lib)
-    x11.XOpenDisplay.restype = ctypes.c_void_p
-    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
-    handle = x11.XOpenDisplay(name.encode())
-    if not handle:
-        raise SimulatorError(f"--gui: cannot open the X display {name!r}; run without --gui for headless DIRECT mode")
-    x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
-    x11.XCloseDisplay(handle)
 
 from executive.errors import SimulatorError
 from executive.robot import ARM_JOINTS, FINGER_JOINTS, FINGER_OPEN, FT_JOINT, TCP_FRAME, TORQUE_LIMITS
+from executive.sim.bullet import Client, Contact, check_display, pb
 from executive.sim.image import write_png
 from executive.sim.scene import SceneLayout
 from executive.task.scene import SimSpec
@@ -86,21 +38,6 @@ __all__ = ["Contact", "World"]
 
 _ORIGIN = (0.0, 0.0, 0.0)
 _clip = getattr(getattr(np, "_core", np).umath, "clip", None) or np.clip  # positional-out clip: ≈ 0.25 µs on (6,)
-
-
-@dataclass(frozen=True, slots=True)
-class Contact:
-    """One contact point between two bodies (world frame, SI)."""
-
-    body_a: str
-    link_a: str
-    body_b: str
-    link_b: str
-    position: np.ndarray  #: on body A, (3,)
-    distance: float  #: signed separation (m), ≤ 0 when touching
-    normal: np.ndarray  #: from B towards A, (3,)
-    normal_force: float  #: N
-    friction_force: np.ndarray  #: lateral friction force vector, (3,), N
 
 
 class World:
@@ -119,12 +56,12 @@ class World:
         self.sim = sim
         self.gui = gui
         if gui and not connect_direct:
-            _check_display()
+            check_display()
         mode = pb.GUI if gui and not connect_direct else pb.DIRECT
         self._c = pb.connect(mode)
         if self._c < 0:
             raise SimulatorError("could not connect to the PyBullet physics server")
-        self._p = _Client(self._c)
+        self._p = Client(self._c)
         p = self._p
         p.resetSimulation()
         p.setGravity(0.0, 0.0, -sim.gravity)
@@ -193,7 +130,6 @@ class World:
         self._qd, self._qd_step = np.zeros(6), -1  # the last arm_state() read and the step it belongs to
         self._ext: list[tuple[int, int, list[float], list[float]]] = []
         self._cmd = np.zeros(6)
-        self._split: dict[tuple[str, tuple[str, ...]], dict[int, int]] = {}
         self.last_tau = np.zeros(6)  #: torque actually applied in the last step (after saturation), N·m
 
         # The Hand-E's fingers are one rack-and-pinion: couple them (equal travel) as the
@@ -235,12 +171,6 @@ class World:
         """Simulated time since the first step (s)."""
         return self._t
 
-    def body_id(self, name: str) -> int:
-        return self._ids[name]
-
-    def link_index(self, body: str, link: str) -> int:
-        return self._links[body][link]
-
     # ------------------------------------------------------------------ setup-only
     def reset_arm(self, q: np.ndarray) -> None:
         """Place the arm at ``q`` (rad, (6,)) at rest. Only before the first step: no teleporting."""
@@ -255,7 +185,7 @@ class World:
             raise SimulatorError(f"reset_object({name!r}) after the simulation started would teleport it")
         uid = self._ids[name]
         R = np.eye(3) if R is None else np.asarray(R, float)
-        quat = _quat_from_matrix(R)
+        quat = pin.Quaternion(R).coeffs().tolist()  # x, y, z, w: PyBullet's order
         self._p.resetBasePositionAndOrientation(uid, (np.asarray(xyz, float) + R @ self._com_offset[uid]).tolist(), quat)
         self._p.resetBaseVelocity(uid, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
 
@@ -408,24 +338,16 @@ class World:
 
     def tool_mass_and_com(self) -> tuple[float, tuple[float, float, float]]:
         """Mass (kg) of everything beyond the F/T sensor and its centre of mass in the sensor frame (m)."""
-        first = self._ft_joint
-        links = [li for li in range(pb.getNumJoints(self.robot, physicsClientId=self._c))
-                 if li == first or self._is_below(li, first)]
+        cid, links = self._c, [self._ft_joint]
+        for li in range(self._ft_joint + 1, pb.getNumJoints(self.robot, physicsClientId=cid)):
+            if pb.getJointInfo(self.robot, li, physicsClientId=cid)[16] in links:  # its parent is beyond the sensor
+                links.append(li)
+        m = np.array([pb.getDynamicsInfo(self.robot, li, physicsClientId=cid)[0] for li in links])
+        c = np.array([pb.getLinkState(self.robot, li, computeForwardKinematics=True, physicsClientId=cid)[0]
+                      for li in links])  # each link's centre of mass, world
         p0, R = self.flange_pose()
-        m_tot, c = 0.0, np.zeros(3)
-        for li in links:
-            m = pb.getDynamicsInfo(self.robot, li, physicsClientId=self._c)[0]
-            com_W = np.array(pb.getLinkState(self.robot, li, computeForwardKinematics=True, physicsClientId=self._c)[0])
-            m_tot, c = m_tot + m, c + m * com_W
-        com = R.T @ (c / m_tot - p0)
-        return m_tot, (float(com[0]), float(com[1]), float(com[2]))
-
-    def _is_below(self, link: int, ancestor: int) -> bool:
-        while link >= 0:
-            link = pb.getJointInfo(self.robot, link, physicsClientId=self._c)[16]  # parent index
-            if link == ancestor:
-                return True
-        return False
+        com = R.T @ ((m @ c) / m.sum() - p0)
+        return float(m.sum()), (float(com[0]), float(com[1]), float(com[2]))
 
     @property
     def steps(self) -> int:
@@ -453,11 +375,6 @@ class World:
         x, y, z, w = pb.getBasePositionAndOrientation(uid, physicsClientId=cid)[1]
         axis = (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y))
         return axis, pb.getBaseVelocity(uid, physicsClientId=cid)[0]
-
-    def body_velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
-        """Base linear velocity (m/s, at the centre of mass) and angular velocity (rad/s), world frame."""
-        v, w = self._p.getBaseVelocity(self._ids[name])
-        return np.array(v), np.array(w)
 
     def sash_state(self) -> tuple[float, float]:
         """Sash opening above closed (m) and its velocity (m/s)."""
@@ -505,45 +422,9 @@ class World:
         return [(q[c[1], c[3]], q[c[2], c[4]], c[9], c[5])
                 for c in pb.getContactPoints(physicsClientId=self._c) if c[8] <= 0.0]
 
-    def contact_split(self, body_a: str, body_b: str, links_b: tuple[str, ...]) -> tuple[list[float], float]:
-        """Normal contact force (N) on ``body_a`` from each of ``body_b``'s ``links_b``, and from everything else.
-
-        The monitors' per-cycle read (one ``getContactPoints``; touching points only).
-        """
-        ub = self._ids[body_b]
-        index = self._split.get((body_b, links_b))
-        if index is None:
-            index = self._split[(body_b, links_b)] = {self._links[body_b][n]: k for k, n in enumerate(links_b)}
-        per, rest = [0.0] * len(links_b), 0.0
-        for c in pb.getContactPoints(bodyA=self._ids[body_a], physicsClientId=self._c):
-            if c[8] <= 0.0:
-                k = index.get(c[4]) if c[2] == ub else None
-                if k is None:
-                    rest += c[9]
-                else:
-                    per[k] += c[9]
-        return per, rest
-
-    def normal_forces(self, body_a: str) -> list[tuple[str, str, float]]:
-        """Touching contacts of ``body_a`` as (other body, other link, normal force N): the monitors' cheap read."""
-        names, links = self._names_by_id, self._link_names
-        out = []
-        for c in pb.getContactPoints(bodyA=self._ids[body_a], physicsClientId=self._c):
-            if c[8] <= 0.0:
-                nb = names.get(c[2], "")
-                out.append((nb, links.get((nb, c[4]), ""), c[9]))
-        return out
-
     def contact_force(self, body_a: str, body_b: str | None = None, *, link_a: str | None = None) -> float:
         """Sum of normal contact forces (N) between two named bodies (or ``body_a`` and anything)."""
         return float(sum(c.normal_force for c in self.contacts(body_a, body_b, link_a=link_a)))
-
-    def net_contact_force(self, body_a: str, body_b: str | None = None, *, link_a: str | None = None) -> np.ndarray:
-        """Total contact force (N, world, (3,)) that ``body_b`` (or everything) exerts on ``body_a``: normal + friction."""
-        f = np.zeros(3)
-        for c in self.contacts(body_a, body_b, link_a=link_a):
-            f += c.normal_force * c.normal + c.friction_force
-        return f
 
     def _link_name(self, body: str, index: int) -> str:
         links = self._links.get(body)
@@ -567,28 +448,3 @@ class World:
         if path is not None:
             write_png(path, rgb)
         return rgb
-
-
-def _quat_from_matrix(R: np.ndarray) -> list[float]:
-    """Rotation matrix → PyBullet quaternion (x, y, z, w)."""
-    w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
-    x = math.copysign(math.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
-    y = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
-    z = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] - R[1, 1] + R[2, 2])) / 2, R[1, 0] - R[0, 1])
-    return [x, y, z, w]
-
-
-class _Client:
-    """Binds ``physicsClientId`` to every PyBullet call, so worlds never share state."""
-
-    def __init__(self, cid: int) -> None:
-        self._cid = cid
-
-    def __getattr__(self, name: str):
-        fn = getattr(pb, name)
-        cid = self._cid
-
-        def call(*args, **kwargs):
-            return fn(*args, physicsClientId=cid, **kwargs)
-
-        return call
