@@ -166,3 +166,22 @@ def test_an_offset_larger_than_the_clearance_strikes_the_rim_and_the_force_is_re
     rim = layout.holder_seat_W[2] + layout.spec.holder.depth
     assert abs(p[2] - rim) < 3e-3, f"the vessel stands on the rim: bottom {1e3 * (p[2] - rim):.1f} mm from the rim top"
     world.close()
+
+
+@pytest.mark.parametrize("clearance", [0.0005, 0.001, 0.002])
+def test_a_centred_vessel_dropped_into_a_tight_socket_seats_on_its_floor(clearance):
+    """True cylinders: at 0.5 mm radial clearance a centred, upright vessel still slides in and rests on the floor.
+
+    (A convex hull with its ~1 mm collision margin made the vessel 1 mm fatter: it jammed below 2 mm.)
+    """
+    layout = build_scene(scene_spec(holder={"clearance": clearance}))
+    with World(layout, sim_spec()) as world:
+        model = ArmModel()
+        seat = layout.holder_seat_W
+        world.reset_object("vessel", seat + np.array([0.0, 0.0, 0.002]))  # 2 mm above the socket floor, centred
+        for _ in range(1000):
+            q, _ = world.arm_state()
+            world.step(model.gravity(q))
+        p, R = world.body_pose("vessel")
+    assert abs(p[2] - seat[2]) < 1e-4, f"bottom {1e3 * (p[2] - seat[2]):.3f} mm above the socket floor"
+    assert R[2, 2] > np.cos(np.radians(0.5))
