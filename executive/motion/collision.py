@@ -30,7 +30,7 @@ from executive.robot import FINGER_LINKS, FINGER_OPEN, ROBOT_URDF, TCP_FRAME
 from executive.sim.model import finger_lock, full_model, place_root
 from executive.sim.scene import SceneLayout, rotz
 
-__all__ = ["Attached", "CollisionChecker", "FINGERS", "HANDLE_GRIP", "VESSEL_HELD"]
+__all__ = ["Attached", "CollisionChecker", "FINGERS", "HANDLE_GRIP", "LearnedBox", "VESSEL_HELD"]
 
 #: Robot links whose contact with a gripped object is intended.
 FINGERS = FINGER_LINKS
@@ -42,6 +42,14 @@ HANDLE_GRIP: frozenset[tuple[str, str]] = frozenset((f, "station.sash") for f in
 VESSEL_HELD: frozenset[tuple[str, str]] = frozenset((f, "held") for f in FINGERS)
 
 _SAMPLES_ALWAYS = 400  # random configurations to find self-pairs that touch everywhere
+
+
+@dataclass(frozen=True, slots=True)
+class LearnedBox:
+    """An axis-aligned box the planner learned about from an unplanned contact (world frame, m)."""
+
+    center: tuple[float, float, float]
+    half_size: tuple[float, float, float]
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,11 +106,12 @@ class CollisionChecker:
         padding: robot shapes grown by this (m).
         allowed: extra (robot-name prefix, other-name prefix) pairs never checked;
             ``VESSEL_HELD`` is added when ``attached`` is given.
+        learned: boxes added to the scene (an obstacle unknown to the task, found by a contact).
     """
 
     def __init__(self, layout: SceneLayout, *, sash_opening: float = 0.0, vessel_W: np.ndarray | None | str = "default",
                  attached: Attached | None = None, finger_opening: float = FINGER_OPEN, padding: float = 0.003,
-                 allowed: Iterable[tuple[str, str]] = ()) -> None:
+                 allowed: Iterable[tuple[str, str]] = (), learned: Iterable[LearnedBox] = ()) -> None:
         self.layout = layout
         self.sash_opening = float(sash_opening)
         self.padding = float(padding)
@@ -123,8 +132,8 @@ class CollisionChecker:
         if isinstance(vessel_W, str):
             vessel_W = None if attached is not None else layout.vessel_home_W
         for name, body in layout.bodies.items():
-            if name == "robot":
-                continue
+            if name == "robot" or not body.known:
+                continue  # the robot is the moving part; an unknown obstacle is the physics' alone
             X_WB = _se3(body.xyz, body.yaw)
             if name == "vessel":
                 if vessel_W is None:
@@ -141,6 +150,10 @@ class CollisionChecker:
                 link = go.name.rsplit("_", 1)[0]
                 nm = f"{name}.{link}#{k}"
                 scene_ids.append(geom.addGeometryObject(pin.GeometryObject(nm, 0, 0, X_WB * gd.oMg[k], go.geometry)))
+        for k, box in enumerate(learned):  # what unplanned contacts revealed (scene objects named learned.box#k)
+            scene_ids.append(geom.addGeometryObject(pin.GeometryObject(
+                f"learned.box#{k}", 0, 0, pin.SE3(np.eye(3), np.asarray(box.center, float)),
+                coal.Box(*(2.0 * np.asarray(box.half_size, float))))))
         if attached is not None:
             tcp = model.getFrameId(TCP_FRAME)
             f = model.frames[tcp]

@@ -35,7 +35,7 @@ from executive.control.base import Controller
 from executive.control.loop import ControlLoop, Log
 from executive.motion import CollisionChecker, Planner, cartesian_path, smooth, solve_ik
 from executive.motion.carry import UprightPlanner
-from executive.motion.collision import Attached
+from executive.motion.collision import Attached, LearnedBox
 from executive.motion.linear import line_trajectory
 from executive.motion.poses import GraspGeometry
 from executive.motion.trajectory import Trajectory
@@ -53,6 +53,8 @@ __all__ = ["Episode", "CycleCheck", "Streams"]
 
 #: A motion's own per-cycle check: given the monitor's sample, an outcome ends the motion.
 CycleCheck = Callable[["Episode", Sample], Outcome | None]
+LEARN_RADIUS = 0.10  #: m; how far around an unplanned contact the touched object is taken in
+LEARN_PADDING = 0.01  #: m; added around what a contact revealed, on top of the planner's own padding
 #: Opening or closing, with the arm still, the fingers touch what they grip or release (the handle, the
 #: vessel) and a vessel in them touches what it stands on: expected.
 _FINGERS_ON_ANYTHING: Expected = (*((f, "") for f in FINGER_LINKS), ("held", ""))
@@ -119,6 +121,7 @@ class Episode:
         #: called as ``frame(episode)`` every ``frame_every`` control cycles (a video recorder), or None
         self.frame: Callable[["Episode"], None] | None = None
         self.frame_every = 100
+        self.learned: list[LearnedBox] = []  #: obstacles unplanned contacts revealed (the planner avoids them)
         self._checkers: dict[tuple, CollisionChecker] = {}
         self._carry_failure = Outcome.fail(Reason.NO_PLAN, "no upright carry path")
         self.controller.reset()
@@ -139,12 +142,31 @@ class Episode:
         else:
             vessel, attached = tuple(np.round(self.world.body_pose("vessel")[0], 3)), None
         fingers = round(float(self.world.finger_state()[0][0]), 3)
-        key = (opening, vessel, attached is not None, allowed, fingers)
+        key = (opening, vessel, attached is not None, allowed, fingers, len(self.learned))
         if key not in self._checkers:
             self._checkers[key] = CollisionChecker(
                 self.layout, sash_opening=opening, vessel_W=None if vessel is None else np.array(vessel),
-                attached=attached, finger_opening=fingers, padding=self.task.planning.padding, allowed=allowed)
+                attached=attached, finger_opening=fingers, padding=self.task.planning.padding, allowed=allowed,
+                learned=tuple(self.learned))
         return self._checkers[key]
+
+    def learn(self, failure: Outcome) -> LearnedBox | None:
+        """After an unplanned contact, add the region it revealed to the planner's model.
+
+        The region is the touched object's extent within ``LEARN_RADIUS`` of the contact point
+        — what a wrist camera turned to the contact would see — padded by ``LEARN_PADDING``.
+        The next plans (a retry) go around it. Other failures teach nothing (returns None).
+        """
+        m = failure.metrics
+        if failure.reason is not Reason.COLLISION or "contact_b" not in m or m["contact_b"] in ("held", "vessel"):
+            return None
+        lo, hi = self.world.aabb(m["contact_b"])
+        p = np.asarray(m["contact_point"], float)
+        lo = np.maximum(lo, p - LEARN_RADIUS) - LEARN_PADDING
+        hi = np.minimum(hi, p + LEARN_RADIUS) + LEARN_PADDING
+        box = LearnedBox(tuple(0.5 * (lo + hi)), tuple(0.5 * (hi - lo)))
+        self.learned.append(box)
+        return box
 
     def _attached(self) -> Attached:
         """The held vessel as the planner sees it: measured in the TCP frame now."""

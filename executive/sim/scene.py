@@ -54,6 +54,7 @@ class Body:
     xyz: tuple[float, float, float]
     yaw: float
     fixed: bool
+    known: bool = True  #: in the planner's collision model (an unknown obstacle is in the physics only)
 
 
 @dataclass(frozen=True, slots=True)
@@ -297,7 +298,7 @@ def build_scene(spec: SceneSpec, out_dir: Path | None = None) -> SceneLayout:
         "vessel": Body("vessel", paths["vessel"], (spec.vessel.xy[0], spec.vessel.xy[1], top + STATION_FLOOR), 0.0, False),
     }
     for n, o in spec.obstacles.items():
-        bodies[f"obstacle_{n}"] = Body(f"obstacle_{n}", paths[f"obstacle_{n}"], o.xyz, o.yaw, True)
+        bodies[f"obstacle_{n}"] = Body(f"obstacle_{n}", paths[f"obstacle_{n}"], o.xyz, o.yaw, True, o.known)
 
     X_WS = np.eye(4)
     X_WS[:3, :3] = rotz(st.yaw)

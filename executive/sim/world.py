@@ -376,6 +376,12 @@ class World:
         axis = (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y))
         return axis, pb.getBaseVelocity(uid, physicsClientId=cid)[0]
 
+    def aabb(self, qualified: str) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned bounds (m, world) of a body's link named ``body.link`` (as the monitors name them)."""
+        body, link = qualified.split(".", 1)
+        lo, hi = self._p.getAABB(self._ids[body], self._links[body][link])
+        return np.array(lo), np.array(hi)
+
     def sash_state(self) -> tuple[float, float]:
         """Sash opening above closed (m) and its velocity (m/s)."""
         s = self._p.getJointState(self.station, self._sash)

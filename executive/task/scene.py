@@ -203,6 +203,9 @@ class BoxObstacleSpec(Frozen):
                     Field(description="extent along its x, y, z (m); each 5 mm – 5 m: a panel to a cabinet",
                           json_schema_extra={"unit": "m"})]
     yaw: Yaw = 0.0
+    known: bool = Field(True, description="whether the planner's collision model knows the box; false: it is "
+                        "in the physics only, as a bottle someone left on the bench (the unplanned-contact "
+                        "monitor finds it; a retry then plans around what the contact revealed)")
 
 
 _HOME = tuple(Annotated[float, Field(ge=-lim, le=lim)] for lim in POSITION_LIMITS)
