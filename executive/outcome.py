@@ -26,6 +26,11 @@ class Reason(enum.StrEnum):
     IK_UNREACHABLE = "ik_unreachable"  #: no joint solution reaches the pose (detail: remaining distance)
     JOINT_LIMITS = "joint_limits"  #: the only solutions violate joint limits
     IN_COLLISION = "in_collision"  #: the only solutions collide with the scene or the robot
+    # --- grasping -----------------------------------------------------------------------
+    #: no grasp candidate (yaw, height or place along the handle bar) passes its checks — IK, the
+    #: approach line with the open fingers, the lift and the carry start (detail: rejections by cause);
+    #: when every candidate the geometry allows is merely out of reach the reason is ``ik_unreachable``
+    NO_GRASP = "no_grasp"
     # --- planning and smoothing -----------------------------------------------------
     INVALID_START = "invalid_start"  #: the planning start configuration is in collision / out of bounds
     INVALID_GOAL = "invalid_goal"  #: the planning goal configuration is in collision / out of bounds
@@ -45,6 +50,7 @@ class Reason(enum.StrEnum):
     TIMEOUT = "timeout"  #: the step ran out of time (kept apart from failures of the task itself)
     SKIPPED = "skipped"  #: never reached, because an earlier step ended the task
     INTERRUPTED = "interrupted"  #: the user stopped the run (Ctrl-C)
+    WORKER_CRASHED = "worker_crashed"  #: a campaign's worker process died running this episode (segfault, killed)
 
 
 @dataclass(frozen=True, slots=True)

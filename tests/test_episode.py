@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from executive.outcome import Outcome, Reason
-from executive.run import steps
+from executive.run.steps import vessel as vessel_steps
 from executive.run.episode import Episode, Streams
 from executive.task.spec import load_task
 
@@ -61,7 +61,7 @@ class _StuckFingers:
 def test_a_release_that_fails_keeps_the_vessel_in_hand():
     """If the fingers did not open, the vessel is still held: the monitors, the planner and the model keep it."""
     ep = _StuckFingers()
-    out = steps._release_vessel(ep)  # type: ignore[arg-type]
+    out = vessel_steps.release_vessel(ep)  # type: ignore[arg-type]
     assert out.reason is Reason.TIMEOUT
     assert ep.vessel_in_hand is True and ep.arm.payload == "vessel"
 

@@ -36,6 +36,7 @@ from executive.control.loop import ControlLoop, Log
 from executive.motion import CollisionChecker, Planner, cartesian_path, smooth, solve_ik
 from executive.motion.carry import UprightPlanner
 from executive.motion.collision import Attached, LearnedBox
+from executive.motion.grasps import Grasps
 from executive.motion.linear import line_trajectory
 from executive.motion.poses import GraspGeometry
 from executive.motion.trajectory import Trajectory
@@ -122,6 +123,7 @@ class Episode:
         self.frame: Callable[["Episode"], None] | None = None
         self.frame_every = 100
         self.learned: list[LearnedBox] = []  #: obstacles unplanned contacts revealed (the planner avoids them)
+        self.grasps: Grasps | None = None  #: the run's chosen grasps (made by the first grasp sub-state)
         self._checkers: dict[tuple, CollisionChecker] = {}
         self._carry_failure = Outcome.fail(Reason.NO_PLAN, "no upright carry path")
         self.controller.reset()

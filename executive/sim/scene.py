@@ -28,6 +28,8 @@ __all__ = [
     "ROBOT_URDF",
     "STATION_FLOOR",
     "SASH_GAP",
+    "SASH_OVERLAP",
+    "HANDLE_SUPPORT",
     "Body",
     "SceneLayout",
     "build_scene",
@@ -37,6 +39,8 @@ __all__ = [
 
 STATION_FLOOR = 0.010  #: station floor plate thickness (m): the vessel stands this far above the bench
 SASH_GAP = 0.003  #: clearance between the sash glass and the front frame (m)
+SASH_OVERLAP = 0.02  #: the sash overlaps each post of the front frame by this (m)
+HANDLE_SUPPORT = 0.02  #: each end of the handle bar stands on a square support this wide (m)
 
 
 def rotz(yaw: float) -> np.ndarray:
@@ -150,7 +154,7 @@ def _station_urdf(spec: SceneSpec) -> str:
     st, sh = spec.station, spec.station.sash
     w, d, h, t = st.width, st.depth, st.height, st.wall
     top_open = STATION_FLOOR + st.opening_height
-    post = (w - sh.width) / 2 + 0.02  # the sash overlaps each post by 2 cm
+    post = (w - sh.width) / 2 + SASH_OVERLAP
     if top_open >= h - t:
         raise AssetError("station.opening_height leaves no header above the opening")
     s = ""
@@ -175,8 +179,9 @@ def _station_urdf(spec: SceneSpec) -> str:
     zb = z0 + sh.handle_z
     sash += _box((sh.handle_depth, sh.handle_length, sh.handle_height), (xb, 0, zb), rgba=STEEL)
     for sgn in (1, -1):
-        ys = sgn * (sh.handle_length / 2 - 0.01)
-        sash += _box((sh.handle_standoff, 0.02, 0.02), (x_glass_front - sh.handle_standoff / 2, ys, zb), rgba=STEEL)
+        ys = sgn * (sh.handle_length / 2 - HANDLE_SUPPORT / 2)
+        sash += _box((sh.handle_standoff, HANDLE_SUPPORT, HANDLE_SUPPORT), (x_glass_front - sh.handle_standoff / 2, ys, zb),
+                     rgba=STEEL)
     m = sh.mass
     Ixx = m * (sh.width**2 + sh.height**2) / 12
     Iyy = m * (g**2 + sh.height**2) / 12

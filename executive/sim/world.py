@@ -1,10 +1,8 @@
 """The physics world: the lab cell in PyBullet (through :mod:`executive.sim.bullet`, the one adaptor).
 
-Builds the lab cell from a :class:`~executive.sim.scene.SceneLayout`, drives the UR5e's six
-joints by torque only (PyBullet's default velocity motors disabled, commands saturated at
-the UR5e's joint torque limits), runs the Hand-E as a force-limited position servo, and
-reads back what a real cell's sensors and a careful observer would: joint states, the TCP
-pose, object poses and velocities, the sash position, contact forces between named bodies.
+Builds the cell from a :class:`~executive.sim.scene.SceneLayout`; drives the UR5e by torque only
+(velocity motors off, commands saturated at its limits) and the Hand-E as a force-limited servo;
+reads back what a cell's sensors and a careful observer would (joints, poses, the sash, contacts).
 
 What is physical here:
 * The grasp is finger friction: no constraint ever attaches the vessel to the gripper.
@@ -322,13 +320,11 @@ class World:
         pb.enableJointForceTorqueSensor(self.robot, self._ft_joint, 1, physicsClientId=self._c)
 
     def flange_wrench(self) -> tuple[float, ...]:
-        """The wrench (Fx, Fy, Fz, Mx, My, Mz; N, N·m) the flange exerts on the gripper, in the gripper's
-        mounting frame (:meth:`flange_pose`), from the last step; zeros until :meth:`enable_ft_sensor`."""
+        """The wrench (N, N·m) the flange exerts on the gripper, in its mounting frame (:meth:`flange_pose`)."""
         return pb.getJointState(self.robot, self._ft_joint, physicsClientId=self._c)[2]
 
     def flange_pose(self, velocity: bool = False) -> tuple:
-        """The gripper's mounting frame (the F/T sensor's frame) in the world: position (3,), rotation
-        (3, 3), and with ``velocity`` its linear velocity (3,) (m/s)."""
+        """The F/T sensor's frame in the world: position (3,), rotation (3, 3) [, linear velocity (3,) m/s]."""
         st = pb.getLinkState(self.robot, self._ft_joint, computeLinkVelocity=int(velocity),
                              computeForwardKinematics=True, physicsClientId=self._c)
         R = np.array(pb.getMatrixFromQuaternion(st[5])).reshape(3, 3)
@@ -349,10 +345,7 @@ class World:
         com = R.T @ ((m @ c) / m.sum() - p0)
         return float(m.sum()), (float(com[0]), float(com[1]), float(com[2]))
 
-    @property
-    def steps(self) -> int:
-        """Physics steps taken since the clock started."""
-        return self._steps
+    steps = property(lambda self: self._steps, doc="Physics steps taken since the clock started.")
 
     def tcp_position(self) -> tuple[float, float, float]:
         """TCP position in the world (m), as floats: the per-cycle read where orientation is not needed."""

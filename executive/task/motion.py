@@ -8,14 +8,14 @@ documented with its unit and why it has that value. SI units, rad.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Self
+from typing import Annotated, Literal, Self
 
 from pydantic import Field, model_validator
 
 from executive.robot import POSITION_LIMITS
 from executive.task.types import Frozen, Invalid, span
 
-__all__ = ["IKConfig", "PlanningConfig", "SmoothingConfig", "CartesianSpec"]
+__all__ = ["IKConfig", "PlanningConfig", "SmoothingConfig", "CartesianSpec", "PlacementSpec"]
 
 
 class IKConfig(Frozen):
@@ -157,3 +157,22 @@ class CartesianSpec(Frozen):
                                            "blocked", "up to half a metre over the bench", lo_open=True)] = 0.10
     settle: Annotated[float, span(0, 10, "s", "rest at the end of every line before the next action",
                                   "0 to ten seconds", lo_open=True)] = 0.3
+
+
+class PlacementSpec(Frozen):
+    """How the held vessel is set down (``placement``): see :mod:`executive.run.placement`.
+
+    ``position`` is the paper's (lower to just above the support, release); ``guarded`` stops
+    on the wrist F/T sensor's contact and never pushes through a rim; ``search`` adds a spiral
+    search for the socket under a light force. Compare mode always runs ``position``.
+    """
+
+    strategy: Literal["position", "guarded", "search"] = "position"
+    descent_speed: Annotated[float, span(0.002, 0.05, "m/s", "guarded speed where a contact may come",
+                                         "slow enough that 20 ms of sensing is a fraction of a millimetre")] = 0.01
+    contact_force: Annotated[float, span(1.0, 20.0, "N", "the support's force on the vessel that counts as contact",
+                                         "5σ above the F/T sensor's noise over 20 ms, well below the glass limit")] = 3.0
+    push_force: Annotated[float, span(1.0, 20.0, "N", "downward force held during the spiral search",
+                                      "light enough for thin glass on a rim, enough to drop into the socket")] = 4.0
+    spiral_radius: Annotated[float, span(0.001, 0.02, "m", "largest offset the spiral searches",
+                                         "the grasp-in-hand and docking errors, a few millimetres")] = 0.006

@@ -20,7 +20,7 @@ from executive.errors import SpecError
 from executive.task.control import MBSMCSpec, ControllerSpec, PlantSpec, controller_spec
 from executive.task.layout import check_task
 from executive.task.loader import load_yaml, validate
-from executive.task.motion import CartesianSpec, PlanningConfig, SmoothingConfig
+from executive.task.motion import CartesianSpec, PlacementSpec, PlanningConfig, SmoothingConfig
 from executive.task.scene import SceneSpec, SimSpec
 from executive.task.types import Frozen, Invalid, span
 
@@ -141,6 +141,7 @@ class TaskSpec(Frozen):
     planning: PlanningConfig = PlanningConfig()
     smoothing: SmoothingConfig = SmoothingConfig()
     cartesian: CartesianSpec = CartesianSpec()
+    placement: PlacementSpec = PlacementSpec()
     plant: PlantSpec = PlantSpec(payload_mass=0.0)
     safety: SafetySpec = SafetySpec()
     steps: Annotated[tuple[StepSpec, ...], Field(min_length=1, max_length=len(STEP_NAMES),

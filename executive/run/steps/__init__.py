@@ -1,0 +1,76 @@
+"""The task's steps, each a container of sub-states, and the task as a sequence of steps.
+
+:mod:`.sash` builds ``open_window`` and ``close_window``, :mod:`.vessel` the three vessel
+steps, both from :mod:`.common`. A :class:`Step` sets its deadline on entry and backs off to
+free space before a retry.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from executive.outcome import Outcome
+from executive.robot import FINGER_OPEN
+from executive.run.episode import Episode
+from executive.run.machine import Abort, Leaf, Retry, Sequence
+from executive.run.steps.sash import close_window, open_window
+from executive.run.steps.vessel import grasp_vessel, place_in_holder, return_vessel
+from executive.task.spec import STEP_NAMES, PolicySpec, TaskSpec
+
+__all__ = ["build_task", "STEP_BUILDERS", "Step"]
+
+RETRY_BACK_OFF = 0.08  #: how far the TCP backs out along its approach axis before a retry (m)
+
+#: Each step's sub-states, by the step names of the task schema (:data:`~executive.task.spec.STEP_NAMES`).
+STEP_BUILDERS: dict[str, Callable[[TaskSpec], list[Leaf]]] = dict(
+    zip(STEP_NAMES, (open_window, grasp_vessel, place_in_holder, return_vessel, close_window), strict=True))
+
+
+class Step(Sequence[Episode]):
+    """A step: sets its deadline and resets its planning clock on entry."""
+
+    def __init__(self, name: str, children: list[Leaf], *, policy, timeout: float) -> None:
+        super().__init__(name, children, policy=policy)
+        self.timeout = timeout
+
+    def on_retry(self, ep: Episode, failure: Outcome, retry: int) -> Outcome | None:
+        """Before a retry, back off to free space; the step then replans from wherever that leaves the arm.
+
+        Unless the fingers hold the vessel they open; then the TCP backs out along its approach
+        axis by ``RETRY_BACK_OFF`` (a failed attempt usually ends with the fingers at the handle or
+        around the vessel, where no transit can start). The back-off is collision-checked: it may
+        leave the contacts it starts in, never make a new one. A failed back-off ends the retry
+        attempt with its outcome.
+        """
+        if not ep.vessel_in_hand:
+            out = ep.gripper(FINGER_OPEN)
+            if not out.success:
+                return _prefixed(out, "retry back-off, opening the fingers")
+        X = np.eye(4)
+        p, R = ep.kin.fk(ep.q_hold)
+        X[:3, :3], X[:3, 3] = R, p - RETRY_BACK_OFF * R[:, 2]
+        out = ep.back_off(X)
+        return None if out.success else _prefixed(out, "retry back-off")
+
+    def on_enter(self, ep: Episode) -> None:
+        ep.step_name = self.name
+        ep.step_deadline = ep.world.time + self.timeout
+        ep.plan_time = 0.0
+        ep.peak_handle_force = 0.0
+
+
+def _prefixed(out: Outcome, what: str) -> Outcome:
+    return Outcome.fail(out.reason, f"{what}: {out.detail}", **out.metrics)
+
+
+def _policy(p: PolicySpec):
+    return Retry(p.times) if p.mode == "retry" else Abort()
+
+
+def build_task(task: TaskSpec) -> Sequence[Episode]:
+    """The task's state machine: a Sequence of steps in the file's order."""
+    steps = [Step(s.name, STEP_BUILDERS[s.name](task), policy=_policy(task.policy_for(s)), timeout=s.timeout)
+             for s in task.steps]
+    return Sequence("task", steps)
