@@ -174,13 +174,6 @@ def test_a_simulator_fault_before_the_run_is_exit_2_and_one_line_even_with_progr
                                               "for headless DIRECT mode"]
 
 
-def _has_display_check() -> bool:
-    from executive.sim import world
-
-    return hasattr(world, "_check_display")
-
-
-@pytest.mark.xfail(not _has_display_check(), reason="executive/sim/world.py has no X-display pre-check yet", strict=False)
 def test_gui_with_an_unreachable_display_exits_2_with_one_line_and_nothing_on_stdout(tmp_path: Path):
     """PyBullet would print its C output and end the process: the display is refused before it is asked."""
     env = {**os.environ, "DISPLAY": ":99"}

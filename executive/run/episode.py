@@ -67,17 +67,18 @@ class Streams:
 
     Attributes:
         ik: IK restart seeds. planner: OMPL seeds, one per plan. noise: the encoders' noise.
-        ft: the wrist force/torque sensor's noise, bias and drift.
+        ft: the wrist force/torque sensor's noise, bias and drift. camera: the wrist camera's error.
     """
 
     ik: np.random.Generator
     planner: np.random.Generator
     noise: np.random.Generator
     ft: np.random.Generator
+    camera: np.random.Generator
 
     @classmethod
     def from_seed(cls, seed: int) -> "Streams":
-        children = np.random.SeedSequence(seed).spawn(4)  # a child's stream depends only on (seed, its index)
+        children = np.random.SeedSequence(seed).spawn(5)  # a child's stream depends only on (seed, its index)
         return cls(*(np.random.default_rng(c) for c in children))
 
 
@@ -123,6 +124,7 @@ class Episode:
         self.frame: Callable[["Episode"], None] | None = None
         self.frame_every = 100
         self.learned: list[LearnedBox] = []  #: obstacles unplanned contacts revealed (the planner avoids them)
+        self._in_hand: np.ndarray | None = None  # the camera's last look at the vessel in the fingers
         self.grasps: Grasps | None = None  #: the run's chosen grasps (made by the first grasp sub-state)
         self._checkers: dict[tuple, CollisionChecker] = {}
         self._carry_failure = Outcome.fail(Reason.NO_PLAN, "no upright carry path")
@@ -170,13 +172,28 @@ class Episode:
         self.learned.append(box)
         return box
 
+    def in_hand(self) -> np.ndarray:
+        """Where the held vessel's bottom centre sits in the TCP frame (m, (3,)), as the wrist camera sees it.
+
+        Looked at once per grasp (and again before a retry, :meth:`look_again`), with the camera's
+        error (``plant.in_hand_error`` per axis, from its own stream): the fingers centre the
+        vessel across the pads but not along them, so every placement is aimed by this.
+        """
+        if self._in_hand is None:
+            p_t, R_t = self.world.tcp_pose()
+            r = R_t.T @ (self.world.body_pose("vessel")[0] - p_t)
+            self._in_hand = r + self.streams.camera.normal(0.0, self.task.plant.in_hand_error, 3)
+        return self._in_hand
+
+    def look_again(self) -> None:
+        """Forget the camera's look at the held vessel (a new grasp, or a retry): the next use measures anew."""
+        self._in_hand = None
+
     def _attached(self) -> Attached:
-        """The held vessel as the planner sees it: measured in the TCP frame now."""
-        p_t, R_t = self.world.tcp_pose()
-        p_v, _ = self.world.body_pose("vessel")
+        """The held vessel as the planner sees it: where the camera saw it in the fingers."""
         X = np.eye(4)
         X[:3, :3] = self.geometry.R_vessel.T  # upright in the nominal grasp orientation
-        X[:3, 3] = np.round(R_t.T @ (p_v - p_t), 3)  # where the fingers really hold it (mm)
+        X[:3, 3] = np.round(self.in_hand(), 3)  # to the millimetre: nearby looks share a collision model
         v = self.task.scene.vessel
         return Attached(v.radius, v.height, X)
 
@@ -220,8 +237,8 @@ class Episode:
 
         A held vessel standing on its support at the start (the lift off the station floor or
         out of the socket) may leave that contact: the pairs of the held vessel the planner's
-        model finds in contact at the start are allowed, and the monitors expect the vessel
-        on that support; every other pair is checked. ``expect`` adds contacts the motion may
+        model finds in contact at the start are allowed, and the monitors expect the vessel on
+        what it physically stands on at the start; every other pair is checked. ``expect`` adds contacts the motion may
         make (the held vessel on its support at the end of a set-down).
         """
         c = self.task.cartesian
@@ -240,8 +257,18 @@ class Episode:
         self.plan_time += time.perf_counter() - t0
         if traj is None:
             return out
-        physical = tuple(("held", b.split("#")[0].split(".")[0]) for a, b in resting if a == "held")
-        return self.execute(traj, check=check, expect=allowed + expect + physical)
+        return self.execute(traj, check=check, expect=allowed + expect + self._resting_contacts())
+
+    def _resting_contacts(self) -> Expected:
+        """What the held vessel stands on now, in the world (``("held", body)`` pairs): a motion may leave it."""
+        if not self.vessel_in_hand:
+            return ()
+        out = set()
+        for a, b, f, _ in self.world.touching():
+            other = b if a == "vessel.vessel" else a if b == "vessel.vessel" else None
+            if other is not None and not other.startswith("robot."):
+                out.add(("held", other.split(".")[0]))
+        return tuple(sorted(out))
 
     def back_off(self, X_goal: np.ndarray) -> Outcome:
         """A straight line out of wherever a failed attempt left the arm.

@@ -202,6 +202,10 @@ class PlantSpec(Frozen):
                                          "a 19-bit encoder is 1e-5 rad; 0.01 rad is a broken one")] = 1e-5
     velocity_noise: Annotated[float, span(0, 1, "rad/s", "std of the measured joint velocity",
                                           "0 to a third of the rated π rad/s")] = 5e-4
+    in_hand_error: Annotated[float, span(0, 0.005, "m", "std per axis of the wrist camera's measurement of where "
+                                         "the held vessel sits in the fingers",
+                                         "fiducial/edge localisation at 0.3 m is good to ≈ 0.5 mm; 5 mm is a "
+                                         "camera out of calibration")] = 0.0005
     delay_cycles: Annotated[int, Field(ge=0, le=50, description="whole control cycles between command and joint; "
                                                                 "0–50: 50 ms would make any law here unstable")] = 1
     pulses: Annotated[tuple[ForcePulseSpec, ...], Field(max_length=100, description="pushes at the TCP (at most 100)")
@@ -211,4 +215,4 @@ class PlantSpec(Frozen):
     def ideal(cls) -> "PlantSpec":
         """The plant the model describes exactly: every knob zero."""
         return cls(payload_mass=0.0, link_mass_scale=1.0, viscous=(0.0,) * 6, coulomb=(0.0,) * 6,
-                   encoder_noise=0.0, velocity_noise=0.0, delay_cycles=0, pulses=())
+                   encoder_noise=0.0, velocity_noise=0.0, in_hand_error=0.0, delay_cycles=0, pulses=())

@@ -11,7 +11,7 @@ from typing import Callable
 
 import numpy as np
 
-from executive.outcome import Outcome
+from executive.outcome import Outcome, Reason
 from executive.robot import FINGER_OPEN
 from executive.run.episode import Episode
 from executive.run.machine import Abort, Leaf, Retry, Sequence
@@ -22,6 +22,7 @@ from executive.task.spec import STEP_NAMES, PolicySpec, TaskSpec
 __all__ = ["build_task", "STEP_BUILDERS", "Step"]
 
 RETRY_BACK_OFF = 0.08  #: how far the TCP backs out along its approach axis before a retry (m)
+LIFT_CLEAR = 0.04  #: how far a held vessel is lifted before a retry of its set-down: above the 30 mm socket rim (m)
 
 #: Each step's sub-states, by the step names of the task schema (:data:`~executive.task.spec.STEP_NAMES`).
 STEP_BUILDERS: dict[str, Callable[[TaskSpec], list[Leaf]]] = dict(
@@ -38,19 +39,31 @@ class Step(Sequence[Episode]):
     def on_retry(self, ep: Episode, failure: Outcome, retry: int) -> Outcome | None:
         """Before a retry, back off to free space; the step then replans from wherever that leaves the arm.
 
-        Unless the fingers hold the vessel they open; then the TCP backs out along its approach
-        axis by ``RETRY_BACK_OFF`` (a failed attempt usually ends with the fingers at the handle or
-        around the vessel, where no transit can start). The back-off is collision-checked: it may
-        leave the contacts it starts in, never make a new one. A failed back-off ends the retry
-        attempt with its outcome.
+        * An unplanned contact teaches the planner where the obstacle is (:meth:`Episode.learn`).
+        * Holding the vessel after it met the holder or loaded the glass (``holder_collision``,
+          ``glass_overload``), it is lifted straight up ``LIFT_CLEAR``, clear of the socket's rim,
+          and the camera looks again at where it sits in the fingers.
+        * Otherwise the fingers open (unless they hold the vessel) and the TCP backs out along its
+          approach axis by ``RETRY_BACK_OFF``: a failed attempt usually ends with the fingers at the
+          handle or around the vessel, where no transit can start.
+
+        Either move is collision-checked: it may leave the contacts it starts in, never make a new
+        one. A failed back-off ends the retry attempt with its outcome.
         """
+        ep.learn(failure)
+        p, R = ep.kin.fk(ep.q_hold)
+        X = np.eye(4)
+        X[:3, :3] = R
+        if ep.vessel_in_hand and failure.reason in (Reason.HOLDER_COLLISION, Reason.GLASS_OVERLOAD):
+            ep.look_again()
+            X[:3, 3] = p + np.array([0.0, 0.0, LIFT_CLEAR])
+            out = ep.back_off(X)
+            return None if out.success else _prefixed(out, "retry lift clear")
         if not ep.vessel_in_hand:
             out = ep.gripper(FINGER_OPEN)
             if not out.success:
                 return _prefixed(out, "retry back-off, opening the fingers")
-        X = np.eye(4)
-        p, R = ep.kin.fk(ep.q_hold)
-        X[:3, :3], X[:3, 3] = R, p - RETRY_BACK_OFF * R[:, 2]
+        X[:3, 3] = p - RETRY_BACK_OFF * R[:, 2]
         out = ep.back_off(X)
         return None if out.success else _prefixed(out, "retry back-off")
 

@@ -63,12 +63,11 @@ def in_hand(ep: Episode, X_nominal: np.ndarray, height: float) -> np.ndarray:
     """A goal for the TCP that puts the *held vessel* where a grasp at ``height`` (m) would.
 
     The fingers centre the vessel across the pads but not along them, and the approach
-    leaves millimetres of error: the vessel's bottom is measured in the TCP frame (as the
-    cell's camera would see it) and the TCP goal shifted by the difference from nominal —
+    leaves millimetres of error: the wrist camera's look at the vessel in the TCP frame
+    (:meth:`Episode.in_hand`) shifts the TCP goal by its difference from nominal —
     (0, −height, 0) in the TCP frame for any yaw, the vessel being upright along TCP +y.
     """
-    p_t, R_t = ep.world.tcp_pose()
-    r_meas = R_t.T @ (vessel_bottom(ep) - p_t)
+    r_meas = ep.in_hand()
     r_nom = np.array([0.0, -height, 0.0])
     X = X_nominal.copy()
     X[:3, 3] += X[:3, :3] @ (r_nom - r_meas)

@@ -23,14 +23,22 @@ from executive.task.spec import TaskSpec
 
 SASH_TOL = 0.005  #: sash position tolerance for "open" / "closed" (m)
 SASH_FOLLOW = 0.015  #: the sash may lag the hand by this much while moved (m)
+SASH_AT_STOP = 0.001  #: a closing sash this close to its closed stop is closed (m): the hand stops pushing
 
 
-def _sash_follows() -> Callable[[Episode, Sample], Outcome | None]:
-    """While the hand moves the sash: the handle force stays within the limit and the sash follows."""
+def _sash_follows(closing: bool) -> Callable[[Episode, Sample], Outcome | None]:
+    """While the hand moves the sash: the handle force stays within the limit and the sash follows.
+
+    Closing, the sash reaching its closed stop ends the motion with success: a controller with a
+    steady-state error would otherwise go on pushing the handle down against the stop.
+    """
     def check(ep: Episode, s: Sample) -> Outcome | None:
         f = -ep.world.force_on("robot", "station", "sash")[2]  # the hand's force on the sash, vertical
         lim = ep.task.safety.handle_force
         opening = ep.world.sash_state()[0]
+        if closing and opening <= SASH_AT_STOP:
+            return Outcome.ok(f"sash on its closed stop ({opening * 1e3:.1f} mm) at t = {s.t:.2f} s, "
+                              f"handle force {abs(f):.1f} N", stop_force_n=abs(f))
         if abs(f) > lim:
             return Outcome.fail(Reason.WINDOW_STUCK, f"handle force {abs(f):.1f} N > {lim:.1f} N with the sash at "
                                 f"{opening * 1e3:.0f} mm at t = {s.t:.2f} s", handle_force_n=abs(f))
@@ -74,7 +82,7 @@ def _move_sash(target: float, verb: str) -> list[Leaf]:
         Do("plan_to_handle", lambda ep: ep.transit(chosen(ep, "handle").X_pre)),
         Do("approach_handle", lambda ep: ep.line(chosen(ep, "handle").X_grasp, allowed=grip)),
         Do("grip_handle", close_on("station", "sash", 5.0)),
-        Do(f"{verb}_sash", lambda ep: ep.line(chosen(ep, "handle").X_lift, allowed=grip, check=_sash_follows(),
+        Do(f"{verb}_sash", lambda ep: ep.line(chosen(ep, "handle").X_lift, allowed=grip, check=_sash_follows(verb == "lower"),
                                               collision_check=False)),
         Do("release_handle", release),
         Do("retreat_from_handle", lambda ep: ep.line(chosen(ep, "handle").X_carry, allowed=grip)),

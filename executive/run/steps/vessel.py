@@ -54,6 +54,7 @@ def grip_vessel(ep: Episode) -> Outcome:
     out = close_on("vessel", None, 0.5 * ep.task.scene.gripper.grip_force)(ep)
     if out.success:
         ep.vessel_in_hand = True
+        ep.look_again()  # a new grasp: the camera looks at where the vessel now sits in the fingers
         ep.arm.set_payload(ep.plant.model_payload())  # what the controller's model believes it now holds
     return out
 
