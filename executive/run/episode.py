@@ -54,7 +54,8 @@ __all__ = ["Episode", "CycleCheck", "Streams"]
 
 #: A motion's own per-cycle check: given the monitor's sample, an outcome ends the motion.
 CycleCheck = Callable[["Episode", Sample], Outcome | None]
-LEARN_RADIUS = 0.10  #: m; how far around an unplanned contact the touched object is taken in
+LEARN_RADIUS = 0.25  #: m; how far around an unplanned contact the touched object is taken in: a wrist camera
+#: turned to the contact sees about this far at 0.3 m
 LEARN_PADDING = 0.01  #: m; added around what a contact revealed, on top of the planner's own padding
 #: Opening or closing, with the arm still, the fingers touch what they grip or release (the handle, the
 #: vessel) and a vessel in them touches what it stands on: expected.
@@ -261,13 +262,18 @@ class Episode:
 
     def _resting_contacts(self) -> Expected:
         """What the held vessel stands on now, in the world (``("held", body)`` pairs): a motion may leave it."""
-        if not self.vessel_in_hand:
-            return ()
+        return tuple(pair for pair in self._contacts_now() if pair[0] == "held")
+
+    def _contacts_now(self) -> Expected:
+        """Every contact the robot and the held vessel are in now, in the world, as expected pairs."""
         out = set()
-        for a, b, f, _ in self.world.touching():
-            other = b if a == "vessel.vessel" else a if b == "vessel.vessel" else None
-            if other is not None and not other.startswith("robot."):
-                out.add(("held", other.split(".")[0]))
+        held = self.vessel_in_hand
+        for a, b, _, _ in self.world.touching():
+            for mine, other in ((a, b), (b, a)):
+                if mine.startswith("robot.") and not other.startswith("robot."):
+                    out.add((mine[6:], "held" if held and other == "vessel.vessel" else other.split(".")[0]))
+                elif held and mine == "vessel.vessel" and not other.startswith("robot."):
+                    out.add(("held", other.split(".")[0]))
         return tuple(sorted(out))
 
     def back_off(self, X_goal: np.ndarray) -> Outcome:
@@ -276,11 +282,10 @@ class Episode:
         Collision-checked like any line, except for the pairs the planner's model finds in
         contact at the start (fingers on the handle, around the vessel, against the glass):
         the back-off may leave the contacts it starts in, never make a new one. Physically the
-        contacts it starts in are expected too (the monitor then ignores them while it leaves).
+        contacts the robot is in at the start (read from the world) are expected while it leaves them.
         """
         touching = tuple(self.checker().colliding_pairs(self.q_hold))
-        robot_side = tuple((a.rsplit("_", 1)[0], b.split("#")[0]) for a, b in touching)
-        return self.line(X_goal, allowed=touching, expect=robot_side)
+        return self.line(X_goal, allowed=touching, expect=self._contacts_now())
 
     def carry(self, X_goal: np.ndarray, *, check: CycleCheck | None = None) -> Outcome:
         """Move the held, open vessel to ``X_goal`` keeping it upright all the way.

@@ -22,6 +22,7 @@ from executive.task.spec import STEP_NAMES, PolicySpec, TaskSpec
 __all__ = ["build_task", "STEP_BUILDERS", "Step"]
 
 RETRY_BACK_OFF = 0.08  #: how far the TCP backs out along its approach axis before a retry (m)
+CONTACT_BACK_OFF = 0.05  #: after an unplanned contact, the TCP first moves this far away from it, horizontally (m)
 LIFT_CLEAR = 0.04  #: how far a held vessel is lifted before a retry of its set-down: above the 30 mm socket rim (m)
 
 #: Each step's sub-states, by the step names of the task schema (:data:`~executive.task.spec.STEP_NAMES`).
@@ -39,7 +40,8 @@ class Step(Sequence[Episode]):
     def on_retry(self, ep: Episode, failure: Outcome, retry: int) -> Outcome | None:
         """Before a retry, back off to free space; the step then replans from wherever that leaves the arm.
 
-        * An unplanned contact teaches the planner where the obstacle is (:meth:`Episode.learn`).
+        * An unplanned contact teaches the planner where the obstacle is (:meth:`Episode.learn`), and
+          the TCP moves ``CONTACT_BACK_OFF`` away from it horizontally (or, failing that, up).
         * Holding the vessel after it met the holder or loaded the glass (``holder_collision``,
           ``glass_overload``), it is lifted straight up ``LIFT_CLEAR``, clear of the socket's rim,
           and the camera looks again at where it sits in the fingers.
@@ -59,6 +61,17 @@ class Step(Sequence[Episode]):
             X[:3, 3] = p + np.array([0.0, 0.0, LIFT_CLEAR])
             out = ep.back_off(X)
             return None if out.success else _prefixed(out, "retry lift clear")
+        if failure.reason is Reason.COLLISION and "contact_point" in failure.metrics:
+            away = p - np.asarray(failure.metrics["contact_point"], float)
+            away[2] = 0.0
+            n = float(np.linalg.norm(away))
+            for step in ((away / n) * CONTACT_BACK_OFF if n > 1e-6 else None, np.array([0.0, 0.0, CONTACT_BACK_OFF])):
+                if step is not None:
+                    X[:3, 3] = p + step  # away from the contact, keeping the orientation (a held vessel upright)
+                    out = ep.back_off(X)
+                    if out.success:
+                        return None
+            return _prefixed(out, "retry back-off from the contact")
         if not ep.vessel_in_hand:
             out = ep.gripper(FINGER_OPEN)
             if not out.success:
