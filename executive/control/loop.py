@@ -51,45 +51,59 @@ CHANNELS: dict[str, tuple[int, ...]] = {
 
 
 class Log:
-    """Per-cycle record of a run, in preallocated arrays (one row per control cycle).
+    """Per-cycle record of a run, in preallocated blocks (one row per control cycle).
 
+    Each motion reserves a block for its known length before it runs (:meth:`reserve`), so
+    nothing grows or is copied while it runs; :meth:`arrays` joins the blocks once, at the end.
     Channels not written in a cycle (the vessel's, when nothing observes it) stay NaN.
 
-    Args:
-        capacity: initial rows; :meth:`reserve` grows it.
+    Attributes:
+        row: the current block's row of the last recorded cycle (the loop sets it each cycle).
     """
 
-    def __init__(self, capacity: int = 4096) -> None:
-        self.n = 0
-        self._cap = max(1, int(capacity))
-        self._data = {k: np.full((self._cap, *s), np.nan) for k, s in CHANNELS.items()}
+    def __init__(self) -> None:
+        self._done: list[dict[str, np.ndarray]] = []  # full blocks, trimmed to what they hold
+        self._base = 0  # cycles in the full blocks
+        self.row = -1
+        self._cap = 0
+        self._data: dict[str, np.ndarray] = {}
         self._bind()
 
     def _bind(self) -> None:
         d = self._data
-        self.t, self.q, self.qd, self.q_ref, self.qd_ref, self.tau = d["t"], d["q"], d["qd"], d["q_ref"], d["qd_ref"], d["tau"]
-        self.vessel_axis, self.vessel_acc = d["vessel_axis"], d["vessel_acc"]
-        self.glass_force, self.grip_force = d["glass_force"], d["grip_force"]
+        for k in CHANNELS:
+            setattr(self, k, d.get(k))
+
+    @property
+    def n(self) -> int:
+        """Cycles recorded."""
+        return self._base + self.row + 1
 
     def __len__(self) -> int:
         return self.n
 
     def reserve(self, rows: int) -> None:
-        """Make room for ``rows`` more cycles (grows by doubling; called once per motion)."""
-        need = self.n + int(rows)
-        if need <= self._cap:
+        """Make room for ``rows`` more cycles: a new block if the current one has not room (once per motion)."""
+        used = self.row + 1
+        if used + int(rows) <= self._cap:
             return
-        cap = max(need, 2 * self._cap)
-        for k, a in self._data.items():
-            b = np.full((cap, *a.shape[1:]), np.nan)
-            b[: self.n] = a[: self.n]
-            self._data[k] = b
-        self._cap = cap
+        if used:
+            self._done.append({k: a[:used] for k, a in self._data.items()})
+            self._base += used
+        self._cap = max(int(rows), _BLOCK)
+        self._data = {k: np.full((self._cap, *shape), np.nan) for k, shape in CHANNELS.items()}
+        self.row = -1
         self._bind()
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded cycles, one array per channel (copies, (n, …))."""
-        return {k: a[: self.n].copy() for k, a in self._data.items()}
+        """The recorded cycles, one array per channel ((n, …), new arrays)."""
+        used = self.row + 1
+        blocks = [*self._done, {k: a[:used] for k, a in self._data.items()}]
+        return {k: np.concatenate([b[k] for b in blocks]) if blocks else np.empty((0, *shape))
+                for k, shape in CHANNELS.items()}
+
+
+_BLOCK = 2048  #: the smallest block a log allocates (rows): short holds share one
 
 
 @dataclass(frozen=True, slots=True)
@@ -161,7 +175,7 @@ class ControlLoop:
         n = len(traj)
         log.reserve(n)
         L_q, L_qd, L_tau = log.q, log.qd, log.tau
-        i0 = log.n
+        i0 = log.row + 1  # this motion's first row in the log's current block
         t0 = world.time
         ended = None
         advance = traj.advance if isinstance(traj, LiveReference) else None
@@ -173,7 +187,7 @@ class ControlLoop:
             tau = law(qm, qdm, q_r[k], qd_r[k], qdd_r[k], dt)
             i = i0 + k
             L_q[i], L_qd[i], L_tau[i] = q, qd, tau
-            log.n = i + 1
+            log.row = i
             trip = check(q, q_r[k]) if check is not None else None
             if trip is not None:
                 ended = Ended(trip, k + 1, q.copy())  # hold where the arm is, under control

@@ -26,11 +26,11 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from executive.robot import FINGER_LINKS, FINGER_OPEN, ROBOT_URDF, TCP_FRAME
+from executive.robot import FINGER_LINKS, FINGER_OPEN, PAD_OFFSET, ROBOT_URDF, TCP_FRAME
 from executive.sim.model import finger_lock, full_model, place_root
 from executive.sim.scene import SceneLayout, rotz
 
-__all__ = ["Attached", "CollisionChecker", "FINGERS", "HANDLE_GRIP", "LearnedBox", "VESSEL_HELD"]
+__all__ = ["Attached", "CollisionChecker", "CollisionModels", "FINGERS", "HANDLE_GRIP", "LearnedBox", "VESSEL_HELD"]
 
 #: Robot links whose contact with a gripped object is intended.
 FINGERS = FINGER_LINKS
@@ -42,6 +42,9 @@ HANDLE_GRIP: frozenset[tuple[str, str]] = frozenset((f, "station.sash") for f in
 VESSEL_HELD: frozenset[tuple[str, str]] = frozenset((f, "held") for f in FINGERS)
 
 _SAMPLES_ALWAYS = 400  # random configurations to find self-pairs that touch everywhere
+#: Memo of self pairs in contact at every sampled configuration, by the robot's shapes (a pure function of
+#: them, from a fixed-seed sample): a checker is built per scene state, its robot rarely changes.
+_ALWAYS_TOUCHING: dict[tuple, frozenset[int]] = {}
 
 
 @dataclass(frozen=True, slots=True)
@@ -186,11 +189,20 @@ class CollisionChecker:
                 if is_allowed(self._names[i], self._names[j]):
                     continue
                 self_pairs.append((i, j))
-        for i, j in self_pairs:
-            geom.addCollisionPair(pin.CollisionPair(i, j))
-        self.gdata = pin.GeometryData(geom)
-        always = self._always_touching(len(self_pairs))
-        geom.removeAllCollisionPairs()
+        # which self pairs touch at every configuration depends only on the robot's shapes (their names,
+        # the finger opening, the padding, a held cylinder): found once per process, then reused
+        held = None if attached is None else (attached.radius, attached.height, attached.X_TB.round(6).tobytes())
+        key = (tuple((self._names[i], self._names[j]) for i, j in self_pairs), round(float(finger_opening), 6),
+               self.padding, held)
+        always = _ALWAYS_TOUCHING.get(key)
+        if always is None:
+            for i, j in self_pairs:
+                geom.addCollisionPair(pin.CollisionPair(i, j))
+            self.gdata = pin.GeometryData(geom)
+            always = _ALWAYS_TOUCHING[key] = frozenset(self._always_touching(len(self_pairs)))
+            if len(_ALWAYS_TOUCHING) > 64:  # bounded: a run uses a handful of keys
+                _ALWAYS_TOUCHING.pop(next(iter(_ALWAYS_TOUCHING)))
+            geom.removeAllCollisionPairs()
         self.self_pairs = tuple(p for k, p in enumerate(self_pairs) if k not in always)
         self.excluded_always = tuple(self_pairs[k] for k in sorted(always))
         for i, j in (*pairs, *self.self_pairs):
@@ -265,3 +277,55 @@ class CollisionChecker:
         or a held vessel's far side); by Cauchy–Schwarz Σ r_j |Δq_j| ≤ ‖r‖ ‖Δq‖.
         """
         return float(np.linalg.norm(self.lever_arms()))
+
+
+MODELS_KEPT = 8  #: collision models a run keeps for its grasps (≈ 4 MB each)
+
+
+class CollisionModels:
+    """The cell's collision models in the states grasps pass through, each built once and kept.
+
+    A :class:`~executive.motion.collision.CollisionChecker` takes ≈ 0.1 s to build, and a run's
+    grasps need the same states again (the vessel held at one height, the sash at its two
+    positions); models the episode built for the state it is in are adopted. Keys are rounded
+    to the millimetre, like the episode's.
+    """
+
+    def __init__(self, layout: SceneLayout, *, padding: float) -> None:
+        self.layout, self.padding = layout, float(padding)
+        self._cache: dict[tuple, CollisionChecker] = {}
+
+    @staticmethod
+    def _key(sash_opening: float, vessel_W: np.ndarray | None, held_height: float | None, finger_opening: float,
+             allowed: tuple[tuple[str, str], ...]) -> tuple:
+        v = None if vessel_W is None else tuple(float(x) for x in np.round(np.asarray(vessel_W, float), 3))
+        h = None if held_height is None else round(float(held_height), 4)
+        return round(float(sash_opening), 3), v, h, round(float(finger_opening), 3), tuple(allowed)
+
+    def get(self, *, sash_opening: float, vessel_W: np.ndarray | None = None, held_height: float | None = None,
+            finger_opening: float = FINGER_OPEN, allowed: tuple[tuple[str, str], ...] = ()) -> CollisionChecker:
+        """The sash at ``sash_opening`` (m); the free vessel's bottom at ``vessel_W`` (``None``: none) or
+        the vessel held, centred and upright, at ``held_height`` (m); fingers at ``finger_opening`` (m)."""
+        key = self._key(sash_opening, vessel_W, held_height, finger_opening, allowed)
+        if key in self._cache:
+            self._cache[key] = self._cache.pop(key)  # most recently used last; the oldest go beyond MODELS_KEPT
+        else:
+            for old in list(self._cache)[: max(0, len(self._cache) - MODELS_KEPT + 1)]:
+                del self._cache[old]
+            v = self.layout.spec.vessel
+            attached = None if held_height is None else Attached.vessel_in_grasp(v.radius, v.height, held_height)
+            self._cache[key] = CollisionChecker(
+                self.layout, sash_opening=key[0], vessel_W=None if key[1] is None else np.array(key[1]),
+                attached=attached, finger_opening=key[3], padding=self.padding, allowed=allowed)
+        return self._cache[key]
+
+    def held(self, sash_opening: float, height: float) -> CollisionChecker:
+        """The vessel held at ``height`` with the pads on its diameter."""
+        return self.get(sash_opening=sash_opening, held_height=height,
+                        finger_opening=self.layout.spec.vessel.radius - PAD_OFFSET)
+
+    def adopt(self, checker: CollisionChecker, *, sash_opening: float, vessel_W: np.ndarray | None,
+              finger_opening: float, allowed: tuple[tuple[str, str], ...] = ()) -> CollisionChecker:
+        """Keep a model of a free-vessel state built elsewhere (the episode's, for the state it is in)."""
+        self._cache.setdefault(self._key(sash_opening, vessel_W, None, finger_opening, allowed), checker)
+        return checker

@@ -58,13 +58,13 @@ import pinocchio as pin
 
 from executive.motion.candidates import (GraspCandidate, Kind, geometric_rejection, handle_candidates,
                                          height_band, holder_candidates, station_candidates)
-from executive.motion.collision import Attached, CollisionChecker
+from executive.motion.collision import CollisionChecker, CollisionModels
 from executive.motion.ik import cartesian_path, solve_ik
 from executive.motion.poses import SET_DOWN, GraspGeometry
 from executive.outcome import Outcome, Reason
-from executive.robot import FINGER_OPEN, PAD_OFFSET, POSITION_LIMITS
+from executive.robot import POSITION_LIMITS
 from executive.sim.model import ArmModel
-from executive.sim.scene import SceneLayout, vessel_inertia
+from executive.sim.scene import vessel_inertia
 from executive.task.motion import IKConfig
 
 __all__ = [
@@ -161,51 +161,6 @@ class GraspChecks:
     moved: Model
     ik: IKConfig
     seed: int
-
-
-class CollisionModels:
-    """The cell's collision models in the states grasps pass through, each built once and kept.
-
-    A :class:`~executive.motion.collision.CollisionChecker` takes ≈ 0.1 s to build, and a run's
-    grasps need the same states again (the vessel held at one height, the sash at its two
-    positions); models the episode built for the state it is in are adopted. Keys are rounded
-    to the millimetre, like the episode's.
-    """
-
-    def __init__(self, layout: SceneLayout, *, padding: float) -> None:
-        self.layout, self.padding = layout, float(padding)
-        self._cache: dict[tuple, CollisionChecker] = {}
-
-    @staticmethod
-    def _key(sash_opening: float, vessel_W: np.ndarray | None, held_height: float | None, finger_opening: float,
-             allowed: tuple[tuple[str, str], ...]) -> tuple:
-        v = None if vessel_W is None else tuple(float(x) for x in np.round(np.asarray(vessel_W, float), 3))
-        h = None if held_height is None else round(float(held_height), 4)
-        return round(float(sash_opening), 3), v, h, round(float(finger_opening), 3), tuple(allowed)
-
-    def get(self, *, sash_opening: float, vessel_W: np.ndarray | None = None, held_height: float | None = None,
-            finger_opening: float = FINGER_OPEN, allowed: tuple[tuple[str, str], ...] = ()) -> CollisionChecker:
-        """The sash at ``sash_opening`` (m); the free vessel's bottom at ``vessel_W`` (``None``: none) or
-        the vessel held, centred and upright, at ``held_height`` (m); fingers at ``finger_opening`` (m)."""
-        key = self._key(sash_opening, vessel_W, held_height, finger_opening, allowed)
-        if key not in self._cache:
-            v = self.layout.spec.vessel
-            attached = None if held_height is None else Attached.vessel_in_grasp(v.radius, v.height, held_height)
-            self._cache[key] = CollisionChecker(
-                self.layout, sash_opening=key[0], vessel_W=None if key[1] is None else np.array(key[1]),
-                attached=attached, finger_opening=key[3], padding=self.padding, allowed=allowed)
-        return self._cache[key]
-
-    def held(self, sash_opening: float, height: float) -> CollisionChecker:
-        """The vessel held at ``height`` with the pads on its diameter."""
-        return self.get(sash_opening=sash_opening, held_height=height,
-                        finger_opening=self.layout.spec.vessel.radius - PAD_OFFSET)
-
-    def adopt(self, checker: CollisionChecker, *, sash_opening: float, vessel_W: np.ndarray | None,
-              finger_opening: float, allowed: tuple[tuple[str, str], ...] = ()) -> CollisionChecker:
-        """Keep a model of a free-vessel state built elsewhere (the episode's, for the state it is in)."""
-        self._cache.setdefault(self._key(sash_opening, vessel_W, None, finger_opening, allowed), checker)
-        return checker
 
 
 @dataclass(eq=False)

@@ -54,6 +54,7 @@ __all__ = ["Episode", "CycleCheck", "Streams"]
 
 #: A motion's own per-cycle check: given the monitor's sample, an outcome ends the motion.
 CycleCheck = Callable[["Episode", Sample], Outcome | None]
+CHECKERS_KEPT = 6  #: collision models of recent cell states the episode keeps (≈ 4 MB each)
 LEARN_RADIUS = 0.25  #: m; how far around an unplanned contact the touched object is taken in: a wrist camera
 #: turned to the contact sees about this far at 0.3 m
 LEARN_PADDING = 0.01  #: m; added around what a contact revealed, on top of the planner's own padding
@@ -148,7 +149,11 @@ class Episode:
             vessel, attached = tuple(np.round(self.world.body_pose("vessel")[0], 3)), None
         fingers = round(float(self.world.finger_state()[0][0]), 3)
         key = (opening, vessel, attached is not None, allowed, fingers, len(self.learned))
-        if key not in self._checkers:
+        if key in self._checkers:
+            self._checkers[key] = self._checkers.pop(key)  # most recently used last
+        else:
+            while len(self._checkers) >= CHECKERS_KEPT:  # ≈ 4 MB each; the task moves on from old states
+                self._checkers.pop(next(iter(self._checkers)))
             self._checkers[key] = CollisionChecker(
                 self.layout, sash_opening=opening, vessel_W=None if vessel is None else np.array(vessel),
                 attached=attached, finger_opening=fingers, padding=self.task.planning.padding, allowed=allowed,
@@ -267,8 +272,9 @@ class Episode:
     def _contacts_now(self) -> Expected:
         """Every contact the robot and the held vessel are in now, in the world, as expected pairs."""
         out = set()
-        held = self.vessel_in_hand
-        for a, b, _, _ in self.world.touching():
+        held, q = self.vessel_in_hand, self.world.qualified
+        for ua, la, ub, lb, _, _ in self.world.touching_ids():
+            a, b = q(ua, la), q(ub, lb)
             for mine, other in ((a, b), (b, a)):
                 if mine.startswith("robot.") and not other.startswith("robot."):
                     out.add((mine[6:], "held" if held and other == "vessel.vessel" else other.split(".")[0]))
@@ -391,7 +397,7 @@ class Episode:
             if frame is not None and world.steps % every == 0:
                 frame(self)
             s = sample()
-            i = log.n - 1  # the row the loop just recorded
+            i = log.row  # the row the loop just recorded
             axes[i], accs[i], glass[i], grip[i] = s.axis, s.acceleration, s.glass_force, s.grip_force
             trip = limits(s, q, q_ref, ctrl.clipped, holding) if monitored else None
             if trip is None and check is not None:

@@ -38,8 +38,7 @@ from executive.task.spec import SafetySpec
 __all__ = ["Sample", "SafetyMonitor"]
 
 _PADS = FINGER_LINKS
-_PAD_NAMES = tuple(f"robot.{p}" for p in FINGER_LINKS)
-_VESSEL = "vessel.vessel"
+_HELD = -2  #: the held vessel, in a contact key's robot-link slot
 #: A contact this motion does not expect ends it above this normal force (N): well above the solver's
 #: sub-newton contact noise, well below what would move the vessel or mark the glass.
 UNPLANNED_CONTACT_FORCE = 2.0
@@ -86,6 +85,9 @@ class SafetyMonitor:
         self._e = np.empty(6)
         self._expected: Expected = ()
         self.holding = False
+        self._robot, self._vessel = world.ids("robot"), world.ids("vessel")
+        self._lp, self._rp = (world.ids("robot", p) for p in _PADS)
+        self._verdict: dict[tuple[int, int, int], bool] = {}  # (robot link or _HELD, body, link) → expected?
 
     def expect(self, pairs: Expected, *, holding: bool) -> None:
         """The contacts the next motion may make besides the pads on a held vessel, and whether it holds it.
@@ -96,6 +98,14 @@ class SafetyMonitor:
         """
         self._expected = tuple(pairs)
         self.holding = holding
+        self._verdict = {}
+
+    def _names(self, key: tuple[int, int, int]) -> tuple[str, str]:
+        """(robot link or ``held``, ``body.link`` or ``held``/``vessel``) of a contact key."""
+        mine_link, body, link = key
+        mine = "held" if mine_link == _HELD else self.world.qualified(self._robot, mine_link)[6:]
+        other = ("held" if self.holding else "vessel") if body == self._vessel else self.world.qualified(body, link)
+        return mine, other
 
     def _expected_pair(self, a: str, b: str) -> bool:
         for x, y in self._expected:
@@ -125,31 +135,37 @@ class SafetyMonitor:
         liquid = math.acos(max(-1.0, min(1.0, (ax * gx + ay * gy + az * gz) / n))) if n > 1e-9 else math.pi
         left = right = glass = 0.0
         unplanned = None
-        holding = self.holding
-        for ca, cb, f, pos in w.touching():
-            if cb.startswith("robot.") or (cb == _VESSEL and not ca.startswith("robot.")):
-                ca, cb = cb, ca  # the robot (or else the vessel) first
-            if ca.startswith("robot."):
-                if cb == _VESSEL:
-                    if ca == _PAD_NAMES[0]:
+        holding, R, V, lp, rp, verdict = self.holding, self._robot, self._vessel, self._lp, self._rp, self._verdict
+        for ua, la, ub, lb, f, pos in w.touching_ids():
+            if ub == R or (ub == V and ua != R):
+                ua, la, ub, lb = ub, lb, ua, la  # the robot (or else the vessel) first
+            if ua == R:
+                if ub == V:
+                    if la == lp:
                         left += f
-                    elif ca == _PAD_NAMES[1]:
+                    elif la == rp:
                         right += f
                     else:
                         glass += f  # a palm or a finger's side on the glass
-                    if holding and ca in _PAD_NAMES:
+                    if holding and (la == lp or la == rp):
                         continue  # the grasp itself
-                mine, other = ca[6:], ("held" if holding else "vessel") if cb == _VESSEL else cb
-            elif ca == _VESSEL:
+                key = (la, ub, lb)
+            elif ua == V:
                 glass += f
                 if not holding:
                     continue  # a vessel standing free: its supports are not the robot's contacts
-                mine, other = "held", cb
+                key = (_HELD, ub, lb)
             else:
                 continue
-            if f > UNPLANNED_CONTACT_FORCE and not self._expected_pair(mine, other) and (
-                    unplanned is None or f > unplanned[2]):
-                unplanned = (mine, other, f, pos)
+            if f > UNPLANNED_CONTACT_FORCE:
+                ok = verdict.get(key)
+                if ok is None:  # names only the first time a pair is seen in a motion
+                    ok = verdict[key] = self._expected_pair(*self._names(key))
+                if not ok and (unplanned is None or f > unplanned[2]):
+                    unplanned = (key, pos, f)
+        if unplanned is not None:
+            (mine, other), pos, f = self._names(unplanned[0]), unplanned[1], unplanned[2]
+            unplanned = (mine, other, f, pos)
         return Sample(w.time, tilt, liquid, tuple(a), glass, max(left, right), (left > 0.5) + (right > 0.5), axis,
                       unplanned)
 

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import tempfile
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -262,6 +264,19 @@ def _floor_urdf() -> str:
 # ----------------------------------------------------------------------------------------
 
 
+def _write_if_changed(p: Path, text: str) -> Path:
+    """Write ``text`` to ``p`` atomically (a temporary file of this process, then a rename), if it differs.
+
+    Concurrent builds of the same scene (campaign workers) each write their own temporary file,
+    so none ever reads half a file or renames another's.
+    """
+    if not p.exists() or p.read_text() != text:
+        tmp = p.with_name(f".{p.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+        tmp.write_text(text)
+        tmp.replace(p)
+    return p
+
+
 def build_scene(spec: SceneSpec, out_dir: Path | None = None) -> SceneLayout:
     """Write the scene's URDFs and compute its named frames.
 
@@ -285,12 +300,7 @@ def build_scene(spec: SceneSpec, out_dir: Path | None = None) -> SceneLayout:
     docs.update({f"obstacle_{n}": _static(n, _box(o.size, (0, 0, 0), rgba="0.35 0.40 0.48 1")) for n, o in spec.obstacles.items()})
     paths: dict[str, Path] = {}
     for name, text in docs.items():
-        p = out / f"{name}.urdf"
-        if not p.exists() or p.read_text() != text:
-            tmp = p.with_suffix(".tmp")
-            tmp.write_text(text)
-            tmp.replace(p)  # atomic: concurrent builds of the same scene never read half a file
-        paths[name] = p
+        paths[name] = _write_if_changed(out / f"{name}.urdf", text)
 
     st, b, r = spec.station, spec.bench, spec.robot
     top = b.height

@@ -63,7 +63,8 @@ class World:
         p = self._p
         p.resetSimulation()
         p.setGravity(0.0, 0.0, -sim.gravity)
-        p.setPhysicsEngineParameter(fixedTimeStep=sim.time_step, numSolverIterations=sim.solver_iterations, numSubSteps=0)
+        p.setPhysicsEngineParameter(fixedTimeStep=sim.time_step, numSolverIterations=sim.solver_iterations, numSubSteps=0,
+                                    solverResidualThreshold=sim.solver_residual)
         self.dt = sim.time_step
         self._t = 0.0
         self._started = False
@@ -411,28 +412,25 @@ class World:
                 fz += n * c[7][2] - f1 * d1[2] - f2 * d2[2]
         return fx, fy, fz
 
-    def touching(self) -> list[tuple[str, str, float, tuple[float, float, float]]]:
-        """Every touching contact point in the world: ``(body.link A, body.link B, normal force N, point on A)``.
+    def touching_ids(self) -> list[tuple[int, int, int, int, float, tuple[float, float, float]]]:
+        """Every touching contact point: ``(body A, link A, body B, link B, normal force N, point on A)`` as ids
+        (:meth:`qualified` names them); one ``getContactPoints`` for the whole cell, the monitors' per-cycle read."""
+        return [(c[1], c[3], c[2], c[4], c[9], c[5]) for c in pb.getContactPoints(physicsClientId=self._c) if c[8] <= 0.0]
 
-        The monitors' one per-cycle contact read (one ``getContactPoints`` for the whole cell);
-        speculative manifold points (positive distance) are left out.
-        """
-        q = self._qualified
-        return [(q[c[1], c[3]], q[c[2], c[4]], c[9], c[5])
-                for c in pb.getContactPoints(physicsClientId=self._c) if c[8] <= 0.0]
+    def qualified(self, body: int, link: int) -> str:
+        """``body.link`` of a body and link id (the names the monitors and reports use)."""
+        return self._qualified[body, link]
+
+    def ids(self, body: str, link: str | None = None) -> int:
+        """The id of a named body, or of one of its links (−1 the base)."""
+        return self._ids[body] if link is None else self._links[body][link]
 
     def contact_force(self, body_a: str, body_b: str | None = None, *, link_a: str | None = None) -> float:
         """Sum of normal contact forces (N) between two named bodies (or ``body_a`` and anything)."""
         return float(sum(c.normal_force for c in self.contacts(body_a, body_b, link_a=link_a)))
 
     def _link_name(self, body: str, index: int) -> str:
-        links = self._links.get(body)
-        if links is None:
-            return str(index)
-        for n, i in links.items():
-            if i == index:
-                return n
-        return str(index)
+        return self._link_names.get((body, index), str(index))
 
     # ------------------------------------------------------------------ images
     def render(self, path: str | Path | None = None, *, width: int = 640, height: int = 480,

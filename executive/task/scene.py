@@ -242,6 +242,10 @@ class SimSpec(Frozen):
                                    "Earth's surface: 9.78 at the equator to 9.83 at the poles")] = 9.81
     solver_iterations: Annotated[int, Field(ge=10, le=1000, description="PyBullet's constraint solver iterations; "
                                                                         "10–1000: below 10 contacts go soft")] = 100
+    solver_residual: Annotated[float, span(1e-9, 1e-3, "m/s", "the contact solver stops once its velocity "
+                                           "residual is below this",
+                                           "Bullet's 1e-7 never converges on a gripped handle (100 iterations every "
+                                           "step); 1e-4 m/s is 0.1 mm/s, below any motion that matters here")] = 1e-4
     sleeping: bool = Field(True, description="let resting free bodies sleep (speeds up the step)")
 
 
