@@ -132,3 +132,23 @@ def test_the_cheap_force_read_equals_the_full_contact_sum(layout):
 def _net_force(world, body_a: str, body_b: str) -> np.ndarray:
     """Total contact force (N, world) that ``body_b`` exerts on ``body_a``: normal + friction, from the full contact list."""
     return sum((c.normal_force * c.normal + c.friction_force for c in world.contacts(body_a, body_b)), np.zeros(3))
+
+
+def test_joint_friction_sets_the_terminal_velocity_of_a_constant_torque(layout):
+    """τ − b·q̇ − τ_c = 0 at steady state: 1 N·m on the wrist-3 joint against b = 2 N·m·s/rad and τ_c = 0.3 N·m
+    spins at (1 − 0.3) / 2 = 0.35 rad/s (the wrist's time constant I/b is milliseconds); 0.2 N·m < τ_c sticks."""
+    model = ArmModel()
+    viscous, coulomb = np.zeros(6), np.zeros(6)
+    viscous[5], coulomb[5] = 2.0, 0.3
+    speeds = []
+    for push in (1.0, 0.2):
+        with World(layout, sim_spec()) as world:
+            world.set_joint_friction(viscous, coulomb)
+            for _ in range(300):
+                q, _ = world.arm_state()
+                tau = model.gravity(q)
+                tau[5] += push
+                world.step(tau)
+            speeds.append(world.arm_state()[1][5])
+    assert abs(speeds[0] - 0.35) < 0.01, speeds
+    assert abs(speeds[1]) < 1e-3, speeds

@@ -204,9 +204,9 @@ class SafetyMonitor:
                                 f"{math.degrees(s.tilt):.1f}°, |a| {math.hypot(*s.acceleration):.2f} m/s²)",
                                 liquid_tilt_deg=math.degrees(s.liquid_tilt))
         if s.glass_force > sp.glass_force:
-            return Outcome.fail(Reason.GLASS_OVERLOAD, f"contact force on the glass {s.glass_force:.1f} N > "
+            return Outcome.fail(Reason.GLASS_OVERLOAD, f"contact force on the glass {s.glass_force:.2f} N > "
                                 f"{sp.glass_force:.1f} N at t = {s.t:.2f} s", glass_force_n=s.glass_force)
         if s.grip_force > sp.grip_force:
-            return Outcome.fail(Reason.GLASS_OVERLOAD, f"grip force {s.grip_force:.1f} N > {sp.grip_force:.1f} N "
+            return Outcome.fail(Reason.GLASS_OVERLOAD, f"grip force {s.grip_force:.2f} N > {sp.grip_force:.1f} N "
                                 f"at t = {s.t:.2f} s", grip_force_n=s.grip_force)
         return None

@@ -121,12 +121,7 @@ class World:
 
         self._tau_limit = np.array(TORQUE_LIMITS)
         self._tau_low = -self._tau_limit
-        self._viscous = np.zeros(6)
-        self._coulomb = np.zeros(6)
-        self._has_friction = False
-        self._fbuf, self._vbuf = np.empty(6), np.empty(6)
         self._steps = 0  #: physics steps taken since the clock started
-        self._qd, self._qd_step = np.zeros(6), -1  # the last arm_state() read and the step it belongs to
         self._ext: list[tuple[int, int, list[float], list[float]]] = []
         self._cmd = np.zeros(6)
         self.last_tau = np.zeros(6)  #: torque actually applied in the last step (after saturation), N·m
@@ -217,10 +212,16 @@ class World:
 
     # ------------------------------------------------------------------ plant knobs
     def set_joint_friction(self, viscous: np.ndarray, coulomb: np.ndarray) -> None:
-        """Joint friction of the plant (not of any model): τ_f = −b·q̇ − τ_c·tanh(q̇ / 1e-3 rad/s)."""
-        self._viscous = np.asarray(viscous, dtype=float).reshape(6)
-        self._coulomb = np.asarray(coulomb, dtype=float).reshape(6)
-        self._has_friction = bool(self._viscous.any() or self._coulomb.any())
+        """Joint friction of the plant (not of any model): τ_f = −b·q̇ − τ_c·sign(q̇), sticking below τ_c.
+
+        Both act inside Bullet's step, implicitly: the viscous part is the joint damping, the
+        Coulomb part a zero-velocity motor capped at τ_c (the sash's friction is the same).  An
+        explicit τ_c·tanh(q̇/ε) term is unstable at 1 kHz on the light wrist for any small ε.
+        """
+        for j, b in zip(self.arm, np.asarray(viscous, dtype=float).reshape(6)):
+            self._p.changeDynamics(self.robot, j, jointDamping=float(b))
+        self._p.setJointMotorControlArray(self.robot, self.arm, pb.VELOCITY_CONTROL, targetVelocities=[0.0] * 6,
+                                          forces=[float(c) for c in np.asarray(coulomb, dtype=float).reshape(6)])
 
     def scale_link_masses(self, scale: float, links: tuple[str, ...] = ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link")) -> None:
         """Scale the plant's link masses and inertias by ``scale`` (CoMs unchanged)."""
@@ -270,15 +271,6 @@ class World:
         self._cmd = cmd
         applied = self.last_tau = _clip(cmd, self._tau_low, self._tau_limit)  # a new array
         cid = self._c
-        if self._has_friction:  # the plant's joint friction, from this cycle's velocities (arm_state read them)
-            qd = self._qd if self._qd_step == self._steps else self.arm_state()[1]
-            f, v = self._fbuf, self._vbuf
-            np.multiply(qd, 1e3, f)  # tanh(q̇ / 1 mrad/s): Coulomb friction smoothed over ±1 mrad/s
-            np.tanh(f, f)
-            np.multiply(f, self._coulomb, f)
-            np.multiply(qd, self._viscous, v)
-            np.add(f, v, f)
-            applied = applied - f
         pb.setJointMotorControlArray(self.robot, self.arm, pb.TORQUE_CONTROL, forces=applied.tolist(), physicsClientId=cid)
         pb.applyExternalForce(self.station, self._sash, self._counterweight_vec, _ORIGIN, pb.LINK_FRAME, physicsClientId=cid)
         if self._ext:
@@ -297,8 +289,7 @@ class World:
     def arm_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions (rad) and velocities (rad/s), each (6,) (new arrays)."""
         a, b, c, d, e, f = pb.getJointStates(self.robot, self.arm, physicsClientId=self._c)
-        self._qd, self._qd_step = np.array((a[1], b[1], c[1], d[1], e[1], f[1])), self._steps
-        return np.array((a[0], b[0], c[0], d[0], e[0], f[0])), self._qd
+        return np.array((a[0], b[0], c[0], d[0], e[0], f[0])), np.array((a[1], b[1], c[1], d[1], e[1], f[1]))
 
     def finger_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Finger positions (m, 0 closed … 0.025 open) and their servo forces (N), each (2,)."""
