@@ -167,7 +167,10 @@ class PlacementSpec(Frozen):
     search for the socket under a light force. Compare mode always runs ``position``.
     """
 
-    strategy: Literal["position", "guarded", "search"] = "position"
+    strategy: Annotated[Literal["position", "guarded", "search"], Field(
+        description="position (the paper's: lower to just above the support, release), guarded (stop on the "
+                    "wrist F/T sensor's contact) or search (guarded, then a spiral search for the socket under "
+                    "a light force)")] = "position"
     descent_speed: Annotated[float, span(0.002, 0.05, "m/s", "guarded speed where a contact may come",
                                          "slow enough that 20 ms of sensing is a fraction of a millimetre")] = 0.01
     contact_force: Annotated[float, span(1.0, 20.0, "N", "the support's force on the vessel that counts as contact",
