@@ -1,15 +1,23 @@
 #!/usr/bin/env python3
 """Run a lab task on the simulated UR5e + Hand-E and report each step's outcome.
 
-    python run_task.py [--task PATH] [--controller {mbsmc,nmbsmc,pid,all}] [--seed N] [--gui]
-                       [--report DIR] [--quiet] [--check]
+    python run_task.py [--task PATH] [--controller {mbsmc,nmbsmc,pid,all}] [--gains {nominal,robust}]
+                       [--seed N] [--gui] [--video PATH.mp4] [--report DIR] [--quiet] [--check]
+    python run_task.py --task T --episodes N [--controller C|all] [--workers K | --cluster ADDRESS]
+                       --report DIR                                     (a campaign)
 
 ``--controller all`` runs the three controllers one after the other on the same task, seed
 and disturbances and writes a comparison (tables, plots, keyframes) into ``--report DIR``.
-``--check`` validates the task file (schema, ranges, layout, step order) without running it.
+``--episodes N`` runs a success-rate campaign instead (:mod:`executive.run.campaign`): N
+episodes per controller, each with its own scene drawn from the task's ``variation`` section,
+on K local worker processes (default: the cores available) or a Dask scheduler, results in
+``--report DIR`` (resumed when run again). ``--video`` records one run headless to an MP4.
+``--check`` validates the task file (schema, ranges, layout, step order, variation) without
+running it; with ``--episodes N`` it also draws and validates the N scenes.
 
-Exit codes: 0 every step succeeded (compare mode: every run completed; ``--check``: the file
-is valid); 1 a step failed or the run was interrupted; 2 invalid input (bad flag, unreadable
+Exit codes: 0 every step succeeded (compare mode: every run completed; campaign: every episode
+is recorded, whatever its outcome; ``--check``: the file is valid); 1 a step failed or the run
+(campaign) was interrupted; 2 invalid input (bad flag, unreadable
 or invalid task file, an unusable ``--report DIR``) or a fault before the run could start
 (no display for ``--gui``, a missing asset) — one line on stderr, no traceback. A report that
 cannot be written once the run has ended is said in one line; the table is printed and the
@@ -34,10 +42,15 @@ DEFAULT_TASK = ROOT / "tasks" / "electrolyte_transfer.yaml"
 
 EPILOG = """\
 exit codes:
-  0  every step succeeded (compare mode: every run completed; --check: the file is valid)
-  1  a step failed, or the run was interrupted (Ctrl-C)
-  2  invalid input (bad flag, unreadable or invalid task file, unusable --report DIR) or a
-     fault before the run could start (no display for --gui, a missing asset)
+  0  every step succeeded (compare mode: every run completed; campaign: every episode is
+     recorded, whatever its outcome; --check: the file is valid)
+  1  a step failed, or the run (campaign) was interrupted (Ctrl-C)
+  2  invalid input (bad flag, unreadable or invalid task file or variation, a drawn scene that
+     breaks a rule, unusable --report DIR, another campaign in DIR, an unreachable --cluster)
+     or a fault before the run could start (no display for --gui, a missing asset)
+campaigns: DIR/episodes.jsonl gets one line per finished episode at once; running the same
+command again resumes (finished episodes are skipped); Ctrl-C stops, keeps what finished and
+writes DIR/summary.md for it.
 --report DIR is checked before the run (created, written to); if writing the report fails
 once the run has ended, one line says so, the table is still printed and the exit code is
 the run's. The first Ctrl-C stops the run in order; further ones are ignored until the
@@ -52,6 +65,7 @@ class _Parser(argparse.ArgumentParser):
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     from executive.task.control import CONTROLLER_NAMES as CONTROLLERS  # the registry's names
+    from executive.task.robust_gains import GAIN_SETS
 
     p = _Parser(description="Run a pick-and-place lab task (open the window, grasp the vessel, place it in the "
                             "holder, return it, close the window) in PyBullet with the chosen torque controller.",
@@ -67,15 +81,57 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help="write DIR/report.json (also after a failure or Ctrl-C); DIR is checked before the run")
     p.add_argument("--quiet", action="store_true", help="no live progress; only the final table")
     p.add_argument("--check", action="store_true",
-                   help="validate the task file (schema, ranges, layout, step order) without running it: "
-                        "print a one-line summary and exit 0, or the error and exit 2")
+                   help="validate the task file (schema, ranges, layout, step order, variation) without running "
+                        "it: print a one-line summary and exit 0, or the error and exit 2; with --episodes N it "
+                        "also draws and validates the N scenes")
+    p.add_argument("--gains", choices=GAIN_SETS, default="nominal",
+                   help="nominal: the task's gains for the law it names, else the law's defaults (PSO on the nominal "
+                        "plant); robust: the gains tuned over the lab's plant variation (executive/task/robust_gains.py)")
+    p.add_argument("--video", type=Path, metavar="PATH.mp4",
+                   help="record the run headless (TinyRenderer) to an MP4, 10 frames per simulated second, "
+                        "captioned with the step, sub-state and simulated time")
+    p.add_argument("--episodes", type=int, metavar="N",
+                   help="run a campaign: N episodes per controller, each scene drawn from the task's variation "
+                        "section (needs --report DIR)")
+    p.add_argument("--workers", type=int, metavar="K",
+                   help="campaign: local worker processes (default: the cores available)")
+    p.add_argument("--cluster", metavar="ADDRESS",
+                   help="campaign: run the episodes on the Dask scheduler at ADDRESS (tcp://host:8786) instead")
+    p.add_argument("--sequential", action="store_true",
+                   help="campaign of several controllers: look after 25/50/75/100 %% of N and stop once every pair "
+                        "is decided at α = 0.05 (per pair; executive/evaluation/sequential.py)")
     args = p.parse_args(argv)
     if args.seed is not None and not 0 <= args.seed < 2**64:
         p.error(f"--seed: must be ≥ 0 and < 2^64, got {args.seed}")
+    if args.episodes is not None:
+        if not 1 <= args.episodes <= 1_000_000:
+            p.error(f"--episodes: must be from 1 to 1000000, got {args.episodes}")
+        if args.report is None and not args.check:
+            p.error("--episodes: needs --report DIR (the campaign's results go there)")
+        for flag, value in (("--gui", args.gui), ("--video", args.video)):
+            if value:
+                p.error(f"--episodes: a campaign runs headless and records no video, drop {flag} (replay one "
+                        "episode with --video)")
+    for flag, value in (("--workers", args.workers), ("--cluster", args.cluster), ("--sequential", args.sequential or None)):
+        if value is not None and args.episodes is None:
+            p.error(f"{flag}: only for a campaign (--episodes N)")
+    if args.sequential and args.controller != "all":
+        p.error("--sequential: compares controllers, use --controller all")
+    if args.workers is not None and args.cluster is not None:
+        p.error("--workers and --cluster exclude each other (the cluster's workers are its own)")
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        p.error(f"--workers: must be from 1 to 1024, got {args.workers}")
+    if args.cluster is not None and "://" not in args.cluster:
+        p.error(f"--cluster: must be a scheduler address such as tcp://host:8786, got {args.cluster!r}")
     if args.controller == "all" and args.report is None and not args.check:
         p.error("--controller all: needs --report DIR (the comparison's files go there)")
     if args.controller == "all" and args.gui:
         p.error("--controller all: runs headless, drop --gui")
+    if args.video is not None:
+        if args.controller == "all" and args.episodes is None:
+            p.error("--video: records one run, not a comparison (pick one --controller)")
+        if args.video.suffix.lower() != ".mp4":
+            p.error(f"--video: must be an .mp4 file, got {str(args.video)!r}")
     return args
 
 
@@ -85,8 +141,8 @@ def variation_summary(task: Any) -> str:
     variation = getattr(task, "variation", None)
     if variation is None:
         return "variation: none"
-    factors = getattr(variation, "factors", None)
-    return f"variation: {', '.join(factors) if factors else variation}"
+    names = list(variation.names)
+    return f"variation: {len(names)} factor{'s' if len(names) != 1 else ''} ({', '.join(names)})"
 
 
 def check_summary(task: Any, controller: str) -> str:
@@ -109,6 +165,23 @@ def report_dir_problem(directory: Path) -> str | None:
     except OSError as exc:
         return f"--report {directory}: cannot write there ({exc.strerror or exc})"
     return None
+
+
+def video_path_problem(path: Path) -> str | None:
+    """Why ``path`` cannot take the video (one line), or None: its directory is created and a probe file written."""
+    problem = report_dir_problem(path.parent if str(path.parent) else Path("."))
+    if problem is not None:
+        return problem.replace("--report", "--video", 1)
+    if path.exists() and path.is_dir():
+        return f"--video {path}: is a directory"
+    return None
+
+
+def _with_gains(task: Any, name: str, gains: str) -> Any:
+    """``task`` run by law ``name`` with gain set ``gains`` (the controller section replaced, the task revalidated)."""
+    from executive.task.robust_gains import controller_for
+
+    return task.updated({"controller": controller_for(task, name, gains).model_dump(mode="json")})
 
 
 # ----------------------------------------------------------------------------- Ctrl-C
@@ -185,11 +258,33 @@ def main(argv: list[str] | None = None, *, sigint_after: Any = None) -> int:
         task = task.with_seed(args.seed)
     if args.check:
         controller = "mbsmc, nmbsmc, pid (compare)" if args.controller == "all" else args.controller or task.controller.name
-        print(check_summary(task, controller))
+        line = check_summary(task, controller)
+        if args.episodes is not None:
+            from executive.task.draw import draw_episode
+
+            try:
+                for i in range(args.episodes):
+                    draw_episode(task, task.seed, i)
+            except SpecError as exc:
+                sys.stderr.write(f"run_task.py: invalid task: {exc}\n")
+                return 2
+            line += f" · {args.episodes} scene{'s' if args.episodes != 1 else ''} drawn, all valid"
+        print(line)
         return 0
     if args.report is not None and (problem := report_dir_problem(args.report)):
         sys.stderr.write(f"run_task.py: {problem}\n")
         return 2
+    if args.video is not None and (problem := video_path_problem(args.video)):
+        sys.stderr.write(f"run_task.py: {problem}\n")
+        return 2
+    if args.episodes is not None:
+        previous = signal.getsignal(signal.SIGINT)
+        try:
+            return campaign_main(task, args)
+        finally:
+            signal.signal(signal.SIGINT, previous if sigint_after is None else sigint_after)
+    if args.gains != "nominal":
+        task = _with_gains(task, args.controller or task.controller.name, args.gains)
     with Interrupts(after=sigint_after) as interrupts:
         if args.controller == "all":
             return compare_main(task, report_dir=args.report, quiet=args.quiet, interrupts=interrupts)
@@ -222,8 +317,14 @@ def run_main(task: Any, args: argparse.Namespace, interrupts: Interrupts) -> int
             sys.stderr.write(f"[t = {event.record.t_end:7.2f} s] {parts[1]:16s} -> {mark}\n")
 
     wall0 = time.perf_counter()
+    recorder = None
     try:
-        result = run_task(task, gui=args.gui, progress=interrupts.watch(progress))
+        if args.video is not None:
+            from executive.evaluation.video import VideoRecorder
+
+            recorder = VideoRecorder(args.video, title=f"{task.controller.name} seed {task.seed}")
+        result = run_task(task, gui=args.gui, progress=interrupts.watch(progress),
+                          on_episode=None if recorder is None else recorder.attach)
     except ExecutiveError as exc:  # a fault (no display, missing asset, simulator failure): one line
         sys.stderr.write(f"run_task.py: {exc}\n")
         if args.report:
@@ -235,6 +336,9 @@ def run_main(task: Any, args: argparse.Namespace, interrupts: Interrupts) -> int
             _write(not_run(task, Reason.INTERRUPTED, "interrupted before the first step",
                            wall_time_s=time.perf_counter() - wall0), args.report)
         return 1
+    finally:
+        if recorder is not None:
+            recorder.close()
     from executive.run.report import step_table
 
     path = _write(result, args.report) if args.report else None
@@ -245,6 +349,8 @@ def run_main(task: Any, args: argparse.Namespace, interrupts: Interrupts) -> int
           f"({result.real_time_factor or 0:.1f}x real time, planning {result.plan_time_s:.1f} s)")
     if path is not None:
         print(f"report: {path}")
+    if recorder is not None:
+        print(f"video: {args.video} ({recorder.frames} frames, {recorder.fps:g} per simulated second)")
     return 0 if result.success else 1
 
 
@@ -286,6 +392,52 @@ def compare_main(task: Any, *, report_dir: Path, quiet: bool, interrupts: Interr
         more = f" (and {len(cmp.write_errors) - 1} more)" if len(cmp.write_errors) > 1 else ""
         sys.stderr.write(f"run_task.py: could not write the report: {cmp.write_errors[0]}{more}\n")
     return 0 if cmp.complete else 1
+
+
+def campaign_main(task: Any, args: argparse.Namespace) -> int:
+    """``--episodes N``: run (or resume) the campaign in ``--report DIR`` and print its headline tables.
+
+    Returns 0 when every episode is recorded (whatever the outcomes), 1 when it was interrupted,
+    2 when it could not start (another campaign in DIR, a drawn scene breaking a rule, no scheduler).
+    """
+    from executive.errors import SpecError
+    from executive.run.campaign import CampaignError, CampaignPlan, run_campaign
+    from executive.task.control import CONTROLLER_NAMES
+
+    names = CONTROLLER_NAMES if args.controller == "all" else (args.controller or task.controller.name,)
+    plan = CampaignPlan(task, args.episodes, tuple(names), args.gains, sequential=args.sequential)
+    where = f"the Dask scheduler at {args.cluster}" if args.cluster else \
+        f"{args.workers or 'all available'} local worker{'s' if (args.workers or 2) != 1 else ''}"
+    if not args.quiet:
+        sys.stderr.write(f"campaign {task.source} · {args.episodes} episodes × {', '.join(names)} · seed {task.seed} · "
+                         f"{args.gains} gains · {where} · results in {args.report}\n")
+    try:
+        result = run_campaign(plan, args.report, workers=args.workers, cluster=args.cluster, progress=not args.quiet)
+    except (SpecError, CampaignError) as exc:
+        sys.stderr.write(f"run_task.py: {'invalid task: ' if isinstance(exc, SpecError) else ''}{exc}\n")
+        return 2
+    except OSError as exc:
+        sys.stderr.write(f"run_task.py: {exc.strerror or exc}\n")
+        return 2
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the summary is written: nothing left to stop
+    s, ctrl = result.summary, result.summary["controllers"]
+    print("| controller | n | successes | rate | Wilson 95 % | crashed |\n|---|---|---|---|---|---|")
+    for c, d in ctrl.items():
+        rate = "–" if d["rate"] is None else f"{100 * d['rate']:.1f} %"
+        print(f"| {c} | {d['n']} | {d['successes']} | {rate} | {100 * d['wilson95'][0]:.1f}–"
+              f"{100 * d['wilson95'][1]:.1f} % | {d['crashed']} |")
+    for c in s["comparisons"]:
+        verdict = "supported" if c["supported"] else "not supported by the data"
+        print(f"{c['claim']}: {verdict} (Boschloo one-sided p = {c['p_value']:.3g})")
+    for d in s.get("sequential", ()):
+        print(f"sequential {d['a']} vs {d['b']}: {d['decision']}" + (f" at n = {d['n']}" if d["look"] >= 0 else ""))
+    state = "interrupted: " if result.interrupted else "stopped early, every pair decided: " if result.stopped_early else ""
+    print(f"\n{state}{len(result.records)} of {args.episodes * len(names)} episodes recorded "
+          f"({result.resumed} from an earlier run) in {result.wall_time_s:.1f} s wall · summary: "
+          f"{Path(args.report) / 'summary.md'}")
+    if result.write_errors:
+        sys.stderr.write(f"run_task.py: could not write the summary: {result.write_errors[0]}\n")
+    return 0 if result.complete else 1
 
 
 if __name__ == "__main__":

@@ -19,13 +19,27 @@ from one ``numpy.random.Generator`` seeded by ``--seed``.
     python -m executive.control.tune --controller mbsmc --particles 8 --iterations 8
 
 prints the best gains as a YAML ``controller`` snippet (progress goes to stderr).
+
+**Robust tuning** (``--robust``): the cost of a gain set is the mean (or, with ``--quantile q``,
+the q-quantile) of J over K plants drawn from a task's ``variation`` section
+(:func:`robust_plants`; default ``tasks/lab_variation.yaml``, drawn with the task's seed + 1 so
+that tuning never sees the episodes a campaign with the task's own seed evaluates): episode
+*i*'s concrete plant —
+its control delay, encoder noise, link-mass scale and joint friction — carrying its drawn
+vessel (glass + fill) as the payload, with its own noise seed. A run aborts (and costs
+10 + the unrun fraction) where the episode's own monitor would: at the task's
+``safety.tracking_error`` (0.05 rad) rather than 0.3 rad — gains whose start-up transient
+passes 0.05 rad track well in RMSE yet fail every task. The same K plants, PSO and budget
+serve every law, so robust gains differ between laws only by what each law can do::
+
+    python -m executive.control.tune --robust --controller pid --plants 12 --particles 12 --iterations 15
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -47,9 +61,10 @@ from executive.task.control import PlantSpec
 from executive.task.spec import TaskSpec, load_task
 
 __all__ = ["TrackingRun", "Dimension", "SPACES", "tuning_plant", "tuning_reference", "run", "cost", "pso", "tune",
-           "main"]
+           "robust_plants", "plant_cost", "main"]
 
 DEFAULT_TASK = Path(__file__).resolve().parents[2] / "tasks" / "electrolyte_transfer.yaml"
+ROBUST_TASK = DEFAULT_TASK.parent / "lab_variation.yaml"
 ARM, WRIST, ALL = (0, 1, 2), (3, 4, 5), (0, 1, 2, 3, 4, 5)
 _LIMITS = np.array(TORQUE_LIMITS)
 
@@ -227,16 +242,45 @@ def pso(f: Callable[[np.ndarray], float], dim: int, *, rng: np.random.Generator,
     return pbest[g], float(pcost[g])
 
 
+def robust_plants(task: TaskSpec, k: int, *, seed: int) -> list[tuple[PlantSpec, int]]:
+    """K (plant, noise seed) pairs drawn from ``task``'s variation: episode i's concrete plant carrying its vessel.
+
+    Episode i of a campaign with seed ``seed`` (:func:`executive.task.draw.draw_episode`): the
+    plant factors it draws (delay, noise, link masses, friction) and the drawn vessel mass as
+    payload. The scene's other factors do not enter a tracking run.
+    """
+    from executive.task.draw import draw_episode
+
+    out = []
+    for i in range(k):
+        d = draw_episode(task, seed, i)
+        out.append((tuning_plant(d.task), d.seed))
+    return out
+
+
+def plant_cost(name: str, gains: Mapping[str, Any] | None, task: TaskSpec, reference: Trajectory,
+               plants: Sequence[tuple[PlantSpec, int]] | None, *, quantile: float | None = None,
+               w_effort: float = 1e-3, w_chatter: float = 0.1, abort_error: float = 0.3) -> float:
+    """J of ``gains``: on the task's own plant (``plants`` None), else the mean — or the ``quantile`` — over ``plants``."""
+    if plants is None:
+        return cost(run(name, gains, task, reference, abort_error=abort_error), w_effort=w_effort, w_chatter=w_chatter)
+    costs = [cost(run(name, gains, task, reference, plant=p, seed=s, abort_error=abort_error), w_effort=w_effort,
+                  w_chatter=w_chatter) for p, s in plants]
+    return float(np.mean(costs)) if quantile is None else float(np.quantile(costs, quantile))
+
+
 def tune(name: str, task: TaskSpec, *, seed: int, particles: int = 8, iterations: int = 8, w_effort: float = 1e-3,
          w_chatter: float = 0.1, abort_error: float = 0.3, reference: Trajectory | None = None,
+         plants: Sequence[tuple[PlantSpec, int]] | None = None, quantile: float | None = None,
          log: Callable[[str], None] = lambda s: None) -> tuple[dict[str, Any], float]:
-    """PSO over ``name``'s gains; returns (best gains, best cost)."""
+    """PSO over ``name``'s gains; returns (best gains, best cost). ``plants``: the robust cost (:func:`plant_cost`)."""
     space = SPACES[name]
     ref = reference if reference is not None else tuning_reference(np.array(task.scene.robot.home), task.sim.time_step)
 
     def f(x: np.ndarray) -> float:
         g = gains_of(space, x)
-        c = cost(run(name, g, task, ref, abort_error=abort_error), w_effort=w_effort, w_chatter=w_chatter)
+        c = plant_cost(name, g, task, ref, plants, quantile=quantile, w_effort=w_effort, w_chatter=w_chatter,
+                       abort_error=abort_error)
         log(f"  {g} -> {c:.6g}")
         return c
 
@@ -256,7 +300,16 @@ def _yaml(name: str, gains: Mapping[str, Any], c: float) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m executive.control.tune", description=__doc__.split("\n\n")[0])
     ap.add_argument("--controller", required=True, choices=sorted(SPACES))
-    ap.add_argument("--task", default=str(DEFAULT_TASK))
+    ap.add_argument("--task", default=None, help="default: tasks/electrolyte_transfer.yaml (--robust: lab_variation.yaml)")
+    ap.add_argument("--robust", action="store_true", help="the cost over K plants drawn from the task's variation")
+    ap.add_argument("--plants", type=int, default=12, help="--robust: K, the plants drawn (default 12)")
+    ap.add_argument("--quantile", type=float, default=None, help="--robust: the q-quantile of the K costs, not the mean")
+    ap.add_argument("--abort-error", type=float, default=None,
+                    help="rad: a run whose |e| passes it stops and costs 10 + the unrun fraction; default 0.3, and with "
+                         "--robust the task's safety.tracking_error (the episode's own monitor would abort it)")
+    ap.add_argument("--plant-seed", type=int, default=None,
+                    help="--robust: the campaign seed the plants are drawn with; default the task's seed + 1, so the "
+                         "tuning never sees the episodes a campaign of the task (its own seed) evaluates")
     ap.add_argument("--particles", type=int, default=8)
     ap.add_argument("--iterations", type=int, default=8)
     ap.add_argument("--seed", type=int, default=None, help="default: the task's seed")
@@ -264,11 +317,31 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--w-chatter", type=float, default=0.1)
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
-    task = load_task(a.task)  # the strict loader: a bad file is one line and exit 2 (SpecError)
+    if a.robust and not 1 <= a.plants <= 1000 or a.quantile is not None and not 0 < a.quantile <= 1:
+        ap.error("--plants: 1–1000; --quantile: in (0, 1]")
+    task = load_task(a.task or (ROBUST_TASK if a.robust else DEFAULT_TASK))  # strict: a bad file is one line, exit 2
     log = (lambda s: None) if a.quiet else (lambda s: print(s, file=sys.stderr, flush=True))
-    gains, c = tune(a.controller, task, seed=task.seed if a.seed is None else a.seed, particles=a.particles,
-                    iterations=a.iterations, w_effort=a.w_effort, w_chatter=a.w_chatter, log=log)
+    seed = task.seed if a.seed is None else a.seed
+    plants = None
+    if a.robust:
+        if task.variation is None:
+            ap.error(f"--robust: {task.source} has no variation section to draw plants from")
+        plants = robust_plants(task, a.plants, seed=task.seed + 1 if a.plant_seed is None else a.plant_seed)
+        for k, (p, s) in enumerate(plants):
+            log(f"plant {k}: delay {p.delay_cycles}, noise {p.encoder_noise:.3g} rad, links ×{p.link_mass_scale:.3g}, "
+                f"payload {p.payload_mass:.3f} kg, viscous {p.viscous[0]:.3g}…, seed {s}")
+    abort = a.abort_error if a.abort_error is not None else task.safety.tracking_error if a.robust else 0.3
+    gains, c = tune(a.controller, task, seed=seed, particles=a.particles, iterations=a.iterations,
+                    w_effort=a.w_effort, w_chatter=a.w_chatter, abort_error=abort, plants=plants, quantile=a.quantile,
+                    log=log)
     print(_yaml(a.controller, gains, c))
+    if plants is not None:  # the comparison the robust set is published with
+        ref = tuning_reference(np.array(task.scene.robot.home), task.sim.time_step)
+        nominal_task = task.without_variation()
+        kw = {"w_effort": a.w_effort, "w_chatter": a.w_chatter, "abort_error": abort}
+        print(f"# robust cost of the defaults: {plant_cost(a.controller, None, task, ref, plants, quantile=a.quantile, **kw):.6g}")
+        print(f"# nominal-plant cost: robust gains {plant_cost(a.controller, gains, nominal_task, ref, None, **kw):.6g}, "
+              f"defaults {plant_cost(a.controller, None, nominal_task, ref, None, **kw):.6g}")
     return 0
 
 

@@ -1,6 +1,8 @@
 """Plots of a controller comparison: PNG files, drawn headless with matplotlib's Agg canvas.
 
-Every function takes runs shaped like :class:`executive.run.result.RunResult` (``controller``,
+The campaign plots (``campaign_*``) take the summary document of
+:func:`executive.evaluation.campaign.summarize`. The others take runs shaped like
+:class:`executive.run.result.RunResult` (``controller``,
 ``log`` — the per-cycle arrays ``t, q, qd, q_ref, qd_ref, tau`` — and ``steps`` with their
 sub-states) and writes one PNG, returning its path. Runs with an empty log (a controller
 that could not run) are left out of the curves and kept in the timeline.
@@ -26,7 +28,8 @@ from matplotlib.figure import Figure
 from executive.evaluation.smoothness import EVAL_RATE_HZ, evaluation_stride, finite_difference
 from executive.outcome import Reason
 
-__all__ = ["joint_profiles", "torques", "torques_figure", "tcp_paths", "tcp_figure", "timeline", "OUTCOME_COLOURS", "CONTROLLER_COLOURS"]
+__all__ = ["joint_profiles", "torques", "torques_figure", "tcp_paths", "tcp_figure", "timeline", "OUTCOME_COLOURS", "CONTROLLER_COLOURS",
+           "campaign_rates", "campaign_sensitivity", "campaign_metrics", "campaign_figures"]
 
 #: Colour of each outcome in the timeline.
 OUTCOME_COLOURS: dict[str, str] = {
@@ -273,3 +276,105 @@ def timeline(runs: Sequence[Any], path: str | Path) -> Path:
                ncol=len(OUTCOME_COLOURS), fontsize=8, loc="outside lower center")
     fig.suptitle("Timeline of steps and sub-states, by outcome")
     return _save(fig, Path(path))
+
+
+# ----------------------------------------------------------------------------- campaigns
+def _errbar(ax: Any, x: np.ndarray, rate: Sequence[float | None], ci: Sequence[Sequence[float]], colour: str,
+            label: str, width: float) -> None:
+    r = np.array([np.nan if v is None else v for v in rate], dtype=float)
+    lo = np.array([c[0] for c in ci]) if ci else np.zeros(0)
+    hi = np.array([c[1] for c in ci]) if ci else np.zeros(0)
+    ax.bar(x, np.nan_to_num(r), width, color=colour, alpha=0.85, label=label)
+    ax.errorbar(x, np.nan_to_num(r), yerr=[np.clip(np.nan_to_num(r) - lo, 0, 1), np.clip(hi - np.nan_to_num(r), 0, 1)],
+                fmt="none", ecolor="k", capsize=3, linewidth=0.8)
+
+
+def campaign_rates(summary: dict[str, Any], path: str | Path) -> Path:
+    """Success rate per controller and the step funnel (success given reached), with Wilson 95 % intervals."""
+    ctrl = summary["controllers"]
+    steps = summary["campaign"].get("steps", [])
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    ax0, ax1 = fig.add_subplot(1, 3, 1), fig.add_subplot(1, 3, (2, 3))
+    for k, (c, d) in enumerate(ctrl.items()):
+        _errbar(ax0, np.array([k]), [d["rate"]], [d["wilson95"]], _colour(c, k), f"{c} (n = {d['n']})", 0.6)
+        width = 0.8 / max(1, len(ctrl))
+        x = np.arange(len(steps)) + (k - (len(ctrl) - 1) / 2) * width
+        fun = {f["step"]: f for f in d["funnel"]}
+        _errbar(ax1, x, [fun[s]["rate"] for s in steps], [fun[s]["wilson95"] for s in steps], _colour(c, k), c, width)
+    ax0.set_xticks(range(len(ctrl)), list(ctrl))
+    ax0.set_ylim(0, 1.05)
+    ax0.set_ylabel("success rate (Wilson 95 %)")
+    ax0.set_title("whole task")
+    ax1.set_xticks(range(len(steps)), steps, fontsize=8)
+    ax1.set_ylim(0, 1.05)
+    ax1.set_title("each step, given it was reached")
+    ax1.legend(fontsize=8, loc="lower left")
+    fig.suptitle(f"Campaign success rates — {summary['campaign'].get('task', '')}")
+    return _save(fig, Path(path))
+
+
+def campaign_sensitivity(summary: dict[str, Any], path: str | Path, *, most: int = 12) -> Path:
+    """Success rate against each varied factor (bins of its drawn value), one panel per factor, most associated first."""
+    sens = summary["sensitivity"]
+    spread: dict[str, float] = {}
+    pval: dict[str, float] = {}
+    for per in sens.values():
+        for name, f in per.items():
+            spread[name] = max(spread.get(name, 0.0), f["spread"])
+            pval[name] = min(pval.get(name, 1.0), f.get("p_value", 1.0))
+    names = sorted(spread, key=lambda n: (pval[n], -spread[n]))[:most] or ["(none)"]
+    cols = min(4, len(names))
+    rows = -(-len(names) // cols)
+    fig = Figure(figsize=(3.4 * cols, 2.8 * rows), layout="constrained")
+    for p, name in enumerate(names):
+        ax = fig.add_subplot(rows, cols, p + 1)
+        for k, (c, per) in enumerate(sens.items()):
+            bins = per.get(name, {}).get("bins", [])
+            if not bins:
+                continue
+            numeric = all(b["lo"] is not None for b in bins)
+            x = np.array([0.5 * (b["lo"] + b["hi"]) for b in bins]) if numeric else np.arange(len(bins)) + 0.1 * k
+            r = np.array([b["rate"] for b in bins])
+            lo, hi = np.array([b["wilson95"][0] for b in bins]), np.array([b["wilson95"][1] for b in bins])
+            ax.errorbar(x, r, yerr=[r - lo, hi - r], fmt="o-", color=_colour(c, k), label=c, capsize=2, markersize=3,
+                        linewidth=1)
+            if not numeric:
+                ax.set_xticks(np.arange(len(bins)), [b["label"] for b in bins], fontsize=7)
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_title(f"{name} (p = {pval.get(name, 1.0):.2g}, spread {100 * spread.get(name, 0):.0f} pp)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        if p == 0:
+            ax.legend(fontsize=7)
+    fig.suptitle("Success rate against each varied factor (Wilson 95 %)")
+    return _save(fig, Path(path))
+
+
+def campaign_metrics(summary: dict[str, Any], path: str | Path) -> Path:
+    """Per step, each key metric's median (dot) and 95th percentile (bar) across episodes, per controller."""
+    ctrl = summary["controllers"]
+    steps = summary["campaign"].get("steps", [])
+    metrics = sorted({m for d in ctrl.values() for per in d["metrics"].values() for m in per})
+    fig = Figure(figsize=(11, 2.6 * max(1, len(metrics))), layout="constrained")
+    for p, m in enumerate(metrics or ["(none)"]):
+        ax = fig.add_subplot(max(1, len(metrics)), 1, p + 1)
+        for k, (c, d) in enumerate(ctrl.items()):
+            width = 0.8 / max(1, len(ctrl))
+            x = np.arange(len(steps)) + (k - (len(ctrl) - 1) / 2) * width
+            med = [d["metrics"].get(s, {}).get(m, {}).get("median") for s in steps]
+            p95 = [d["metrics"].get(s, {}).get(m, {}).get("p95") for s in steps]
+            ax.bar(x, [np.nan if v is None else v for v in p95], width, color=_colour(c, k), alpha=0.45,
+                   label=f"{c} p95")
+            ax.plot(x, [np.nan if v is None else v for v in med], "o", color=_colour(c, k), label=f"{c} median")
+        ax.set_xticks(range(len(steps)), steps, fontsize=8)
+        ax.set_ylabel(m, fontsize=8)
+        if p == 0:
+            ax.legend(fontsize=7, ncol=2 * len(ctrl))
+    fig.suptitle("Key metrics across episodes: median and 95th percentile")
+    return _save(fig, Path(path))
+
+
+def campaign_figures(summary: dict[str, Any], directory: str | Path) -> list[Path]:
+    """Every campaign plot into ``directory``: ``rates.png``, ``sensitivity.png``, ``metrics.png``."""
+    d = Path(directory)
+    return [campaign_rates(summary, d / "rates.png"), campaign_sensitivity(summary, d / "sensitivity.png"),
+            campaign_metrics(summary, d / "metrics.png")]

@@ -36,7 +36,7 @@ Keyframes = Callable[[Episode, str], None]
 
 def run_task(task: TaskSpec, *, controller: str | None = None, gui: bool = False, connect_direct: bool = False,
              progress: Progress | None = None, metrics: bool = True, keep_log: bool = True,
-             keyframes: Keyframes | None = None) -> RunResult:
+             keyframes: Keyframes | None = None, on_episode: Callable[[Episode], None] | None = None) -> RunResult:
     """Run every step of ``task`` with the chosen controller (default: the task's).
 
     Args:
@@ -46,11 +46,19 @@ def run_task(task: TaskSpec, *, controller: str | None = None, gui: bool = False
         metrics: compute the whole-run and per-step metrics.
         keep_log: keep the per-cycle arrays in the result (drop them for campaigns).
         keyframes: called when each step ends.
+        on_episode: called once with the episode after it is built, before the first step (a video
+            recorder sets its frame hook, a campaign its live pushes).
     """
     wall0 = time.perf_counter()
     if controller is not None:
         task = task.with_controller(controller)
     ep = Episode(task, gui=gui, connect_direct=connect_direct)
+    if on_episode is not None:
+        try:
+            on_episode(ep)
+        except BaseException:
+            ep.close()
+            raise
     plan_times: dict[str, float] = {}
 
     def on_transition(path: str, event: Event) -> None:

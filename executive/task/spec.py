@@ -2,7 +2,8 @@
 
 Sections (schema: ``docs/task_schema.md``): ``seed``, ``sim``, ``scene``, ``controller``,
 ``planning``, ``smoothing``, ``cartesian``, ``plant``, ``safety``, ``steps``,
-``failure_policy``. Every section but ``scene`` and ``steps`` has documented defaults;
+``failure_policy`` and the optional ``variation`` (what a campaign varies:
+:mod:`executive.task.variation`). Every section but ``scene`` and ``steps`` has documented defaults;
 a key that is not in the schema is an error, never ignored.
 """
 
@@ -23,6 +24,7 @@ from executive.task.loader import load_yaml, validate
 from executive.task.motion import CartesianSpec, PlacementSpec, PlanningConfig, SmoothingConfig
 from executive.task.scene import SceneSpec, SimSpec
 from executive.task.types import Frozen, Invalid, span
+from executive.task.variation import VariationSpec, check_variation
 
 __all__ = ["STEP_NAMES", "StepName", "PolicySpec", "StepSpec", "SafetySpec", "TaskSpec", "load_task"]
 
@@ -147,6 +149,8 @@ class TaskSpec(Frozen):
     steps: Annotated[tuple[StepSpec, ...], Field(min_length=1, max_length=len(STEP_NAMES),
                                                  description="the steps to run, in order, each at most once")]
     failure_policy: PolicySpec = PolicySpec()
+    variation: VariationSpec | None = Field(None, description="what a campaign varies from episode to episode: "
+                                                               "{key path: distribution} (executive.task.variation)")
 
     @model_validator(mode="after")
     def _steps(self) -> Self:
@@ -159,6 +163,8 @@ class TaskSpec(Frozen):
                           "must be 0 in a task (the executive carries the real vessel; use plant.model_payload_mass "
                           f"for what the controller's model believes), got {self.plant.payload_mass}")
         check_task(self)  # step order, sash openings, the handle within reach
+        if self.variation is not None:
+            check_variation(self)  # key paths, distributions, each factor's support validated at its ends
         return self
 
     _source: str = PrivateAttr(default="<memory>")
@@ -212,6 +218,10 @@ class TaskSpec(Frozen):
         out = validate(TaskSpec, doc, self.source)
         out._source = self._source
         return out
+
+    def without_variation(self) -> "TaskSpec":
+        """The nominal task: the same without its ``variation`` section (a run ignores that section anyway)."""
+        return self if self.variation is None else self._derived(variation=None)
 
     def _derived(self, **update: Any) -> "TaskSpec":
         out = self.model_copy(update=update)

@@ -1,0 +1,151 @@
+# The default loop (tasks/electrolyte_transfer.yaml) with the variation a real lab cell has:
+# what changes from one visit of the mobile manipulator to the next. A campaign draws one
+# scene per episode from the `variation` section (`python run_task.py --task tasks/lab_variation.yaml
+# --episodes 100 --controller all --report DIR`); a plain run ignores it and runs the nominal cell.
+# Every range is justified in its `why` (shown in the campaign summary); SI units throughout.
+seed: 2026                  # the campaign seed: episode i's scene and seed come from (2026, i)
+
+sim:
+  time_step: 0.001          # 1 kHz physics and control
+  gravity: 9.81
+
+scene:
+  bench:                    # lab bench in front of the Ridgeback
+    center_xy: [1.03, 0.00]
+    size_xy: [0.70, 1.60]
+    height: 0.75
+  station:                  # electrolyte mixing system: enclosure with a sliding glass sash
+    front_xy: [0.78, 0.33]
+    yaw: 0.0
+    width: 0.60
+    depth: 0.45
+    height: 0.60
+    opening_height: 0.34
+    sash:
+      mass: 3.6
+      travel: 0.30
+      friction: 6.0                 # N, guides' friction/stiction
+      counterbalance_deficit: 2.0   # N, net weight left by the counterweight
+      damping: 4.0                  # N·s/m
+  vessel:                   # 250 mL beaker, 200 mL electrolyte
+    xy: [0.90, 0.15]
+    glass_mass: 0.12
+    fill_mass: 0.24
+  holder:                   # socket by the ECMS machine
+    xy: [0.82, -0.42]
+    clearance: 0.003
+  obstacles:
+    ecms:                   # electrochemical measurement station (static)
+      xyz: [1.08, -0.45, 0.95]
+      size: [0.30, 0.32, 0.40]
+  robot:
+    base_xy: [0.0, 0.0]
+    base_yaw: 0.0
+    home: [-0.406, -2.209, 1.551, 0.658, 1.165, 0.0]   # TCP at (0.645, 0.10, 0.95) m, pointing into the station
+  gripper:
+    grip_force: 40.0        # N, Hand-E range 20-185 N; gentle for glass
+    speed: 0.05
+
+controller:
+  name: mbsmc               # --controller overrides; gains default to the paper's PSO result
+  gains: {P1: 100.0, P2: 1.0, P3: 60.0}
+
+plant:                      # how the simulated robot differs from the controller's model
+  model_payload_mass: 0.0   # the model does not know the vessel it carries (0.36 kg)
+  link_mass_scale: 1.05     # links 5 % heavier than the URDF
+  encoder_noise: 1.0e-5     # rad
+  delay_cycles: 1           # command reaches the joints one 1 ms cycle late
+
+safety:
+  spill_tilt_deg: 20.0
+  vessel_tilt_deg: 10.0
+  glass_force: 40.0         # N on the glass from anything but the fingers
+  tracking_error: 0.05      # rad
+
+steps:
+  - open_window
+  - grasp_vessel
+  - place_in_holder
+  - return_vessel
+  - close_window
+
+failure_policy: abort
+
+variation:
+  # --- where things stand ------------------------------------------------------------------
+  scene.vessel.xy:
+    normal: {std: 0.002, truncate: [-0.006, 0.006]}
+    offset: true
+    why: "placed by hand on the outline printed on the station floor: 2 mm (1 σ) per axis; a beaker
+      more than 6 mm off the outline is visibly wrong and is put back"
+  scene.holder.xy:
+    uniform: [-0.002, 0.002]
+    offset: true
+    why: "screwed to the bench through slotted holes; refitted after cleaning, it sits within ±2 mm"
+  scene.robot.base_xy:
+    normal: {std: 0.003, truncate: [-0.010, 0.010]}
+    offset: true
+    why: "the Ridgeback docks at the bench on a fiducial: ±3 mm (1 σ) repeatability; a dock more than
+      10 mm off fails the docking check and is redone, so the arm never starts from there"
+  scene.robot.base_yaw:
+    normal: {std: 0.003, truncate: [-0.010, 0.010]}
+    offset: true
+    why: "the same dock's heading: 0.17° (1 σ), redone beyond 0.57°"
+  scene.station.yaw:
+    uniform: [-0.010, 0.010]
+    offset: true
+    why: "the mixing station stands on the bench unfixed; squared to the bench edge by eye, ±0.57°"
+  # --- the vessel and its fill --------------------------------------------------------------
+  scene.vessel.fill_mass:
+    uniform: [0.18, 0.30]
+    group: fill
+    why: "150–250 mL of electrolyte at 1.2 g/mL, as the synthesis step leaves it"
+  scene.vessel.fill_height:
+    uniform: [0.0433, 0.0722]
+    group: fill
+    why: "the same fill as a column in the 66.4 mm bore (150 mL → 43 mm, 250 mL → 72 mm): drawn in
+      one group with the mass, so mass and height always belong to one fill"
+  scene.vessel.friction:
+    uniform: [0.5, 1.0]
+    why: "the pads on dry borosilicate ≈ 0.9–1.0; a film of electrolyte run down the outside brings
+      it to ≈ 0.5"
+  scene.holder.clearance:
+    uniform: [0.002, 0.004]
+    why: "3D-printed sockets: 3 mm ± 1 mm radial clearance from shrinkage and the beaker's own
+      ±0.5 mm diameter tolerance"
+  # --- the sash -----------------------------------------------------------------------------
+  scene.station.sash.friction:
+    uniform: [4.0, 10.0]
+    why: "the guides' friction, clean to fouled with dried electrolyte: 4–10 N measured on bench
+      enclosures of this size"
+  scene.station.sash.counterbalance_deficit:
+    uniform: [0.5, 3.5]
+    why: "the counterweight's cord and pulleys age: 0.5–3.5 N left unbalanced (always below the
+      friction, so the sash stays where it is left)"
+  # --- the arm ------------------------------------------------------------------------------
+  plant.link_mass_scale:
+    uniform: [1.0, 1.10]
+    why: "CAD-vs-real link masses: the nominal +5 % ± 5 %"
+  plant.viscous:
+    uniform: [0.7, 1.5]
+    scale: true
+    why: "joint friction with temperature and grease: −30 % (warm) to +50 % (cold start), per joint"
+  plant.coulomb:
+    uniform: [0.7, 1.5]
+    scale: true
+    why: "as the viscous part, per joint"
+  plant.encoder_noise:
+    uniform: [0.5e-5, 2.0e-5]
+    why: "a 19-bit absolute encoder is 1e-5 rad; a factor 2 either way with cabling and EMI"
+  plant.delay_cycles:
+    choice: {values: [1, 2], weights: [3, 1]}
+    why: "two command paths exist in the lab's cells: the arm's 1 kHz real-time link (1 cycle) and a
+      500 Hz interface that adds one (UR RTDE at 500 Hz is 2 ms); a quarter of the sessions use it"
+  plant.pulses:
+    - step: place_in_holder
+      start: [0.0, 6.0]
+      duration: [0.05, 0.2]
+      force: [5.0, 15.0]
+      probability: 0.25
+      why: "someone reaching past the cell brushes the arm while it places the vessel: 5–15 N for
+        0.05–0.2 s, in a quarter of the placements, any time in the first 6 s and any direction"
