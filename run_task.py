@@ -8,7 +8,7 @@
 
 ``--controller all`` runs the three controllers one after the other on the same task, seed
 and disturbances and writes a comparison (tables, plots, keyframes) into ``--report DIR``.
-``--episodes N`` runs a success-rate campaign instead (:mod:`executive.run.campaign`): N
+``--episodes N`` runs a success-rate campaign instead (:mod:`executive.execution.campaign`): N
 episodes per controller, each with its own scene drawn from the task's ``variation`` section,
 on K local worker processes (default: the cores available) or a Dask scheduler, results in
 ``--report DIR`` (resumed when run again). ``--video`` records one run headless to an MP4.
@@ -222,7 +222,7 @@ class Interrupts:
 
     def watch(self, progress: Any) -> Any:
         def wrapped(path: str, event: Any) -> None:
-            from executive.run.machine import Entered, Exited
+            from executive.execution.machine import Entered, Exited
 
             if "/" not in path and isinstance(event, Entered):
                 self.running, self.ended = True, False
@@ -297,9 +297,9 @@ def run_main(task: Any, args: argparse.Namespace, interrupts: Interrupts) -> int
     """One run: progress, the run, the report, the table; returns the exit code."""
     from executive.errors import ExecutiveError
     from executive.outcome import Reason
-    from executive.run.machine import Entered, Exited
-    from executive.run.result import not_run
-    from executive.run.runner import run_task
+    from executive.execution.machine import Entered, Exited
+    from executive.execution.result import not_run
+    from executive.execution.runner import run_task
 
     header = [f"task {task.source} · controller {task.controller.name} · seed {task.seed}\n"]
 
@@ -339,7 +339,7 @@ def run_main(task: Any, args: argparse.Namespace, interrupts: Interrupts) -> int
     finally:
         if recorder is not None:
             recorder.close()
-    from executive.run.report import step_table
+    from executive.execution.report import step_table
 
     path = _write(result, args.report) if args.report else None
     report = result.report()
@@ -356,7 +356,7 @@ def run_main(task: Any, args: argparse.Namespace, interrupts: Interrupts) -> int
 
 def _write(result: Any, directory: Path) -> Path | None:
     """Write the report; a failure (disk full, directory gone) is one line on stderr, not a traceback."""
-    from executive.run import report
+    from executive.execution import report
 
     try:
         return report.write_report(result.report(), directory)
@@ -372,7 +372,7 @@ def compare_main(task: Any, *, report_dir: Path, quiet: bool, interrupts: Interr
     Returns the exit code: 0 when every run completed (whatever their outcomes), 1 when one
     could not run or the comparison was interrupted.
     """
-    from executive.run import compare as compare_mode
+    from executive.execution import compare as compare_mode
 
     log = None if quiet else (lambda line: sys.stderr.write(line + "\n"))
     if not quiet:
@@ -401,7 +401,7 @@ def campaign_main(task: Any, args: argparse.Namespace) -> int:
     2 when it could not start (another campaign in DIR, a drawn scene breaking a rule, no scheduler).
     """
     from executive.errors import SpecError
-    from executive.run.campaign import CampaignError, CampaignPlan, run_campaign
+    from executive.execution.campaign import CampaignError, CampaignPlan, run_campaign
     from executive.task.control import CONTROLLER_NAMES
 
     names = CONTROLLER_NAMES if args.controller == "all" else (args.controller or task.controller.name,)

@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 from executive.evaluation.records import WALL_CLOCK
-from executive.run.campaign import CampaignPlan, run_campaign
-from executive.run.pool import available_cores
+from executive.execution.campaign import CampaignPlan, run_campaign
+from executive.execution.pool import available_cores
 from executive.task.spec import load_task
 
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "lab_variation.yaml"

@@ -14,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from executive.run.compare import compare
+from executive.execution.compare import compare
 from executive.task.spec import load_task
 
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "electrolyte_transfer.yaml"

@@ -47,8 +47,8 @@ class _Clock:
 
 def _run(task, controller: str, split: bool):
     from executive.control.loop import ControlLoop
-    from executive.run import episode as episode_module
-    from executive.run.runner import run_task
+    from executive.execution import episode as episode_module
+    from executive.execution.runner import run_task
 
     clock = _Clock()
     pb = world_module.pb

@@ -15,7 +15,7 @@ import statistics
 from collections import Counter
 from pathlib import Path
 
-from executive.run.runner import run_task
+from executive.execution.runner import run_task
 from executive.task.spec import load_task
 
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "electrolyte_transfer.yaml"

@@ -17,7 +17,7 @@ import math
 from pathlib import Path
 
 import executive as ex
-from executive.run.runner import run_task
+from executive.execution.runner import run_task
 
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "electrolyte_transfer.yaml"
 STEPS = ["open_window", "grasp_vessel", "place_in_holder"]

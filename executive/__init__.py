@@ -11,6 +11,9 @@ with the torque controller you choose. The public API, for scripts and notebooks
     result.success, [(s.name, s.reason) for s in result.steps], result.report()
     cmp = ex.compare(task, controllers=("mbsmc", "nmbsmc", "pid"), seed=7)
     print(cmp.outcomes())
+    varied = ex.load_task("tasks/lab_variation.yaml")
+    camp = ex.campaign(varied, episodes=100, report_dir="runs/lab")   # a CampaignResult
+    camp.summary["controllers"]
 
 A run is a pure function of (task, controller, seed): its inputs and result pickle, and no
 state is carried from one run to the next in a process.
@@ -20,7 +23,7 @@ layers before it: ``robot``/``outcome``/``errors`` → ``evaluation`` (pure metr
 plots) → ``task`` (task file → frozen spec) → ``sim`` (PyBullet world — the only module
 that imports it —, scene, Pinocchio model, plant) → ``motion`` (poses, IK, collision,
 RRT*, Ruckig, the trajectory type) → ``control`` (laws, the one control loop, tuning) →
-``run`` (state machine, steps, episode, monitors, runner, reports, compare). Names here
+``execution`` (state machine, steps, episode, monitors, runner, reports, compare, campaigns). Names here
 load their modules on first use, so ``import executive`` stays light.
 """
 
@@ -33,9 +36,10 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and readers only
     from executive.errors import ExecutiveError, SpecError
     from executive.outcome import Outcome, Reason
-    from executive.run.compare import Comparison
-    from executive.run.result import RunResult, StepResult, SubResult
-    from executive.run.runner import Keyframes, Progress
+    from executive.execution.campaign import CampaignResult
+    from executive.execution.compare import Comparison
+    from executive.execution.result import RunResult, StepResult, SubResult
+    from executive.execution.runner import Keyframes, Progress
     from executive.task.spec import TaskSpec
 
 __all__ = [
@@ -43,11 +47,13 @@ __all__ = [
     "load_task",
     "run",
     "compare",
+    "campaign",
     "TaskSpec",
     "RunResult",
     "StepResult",
     "SubResult",
     "Comparison",
+    "CampaignResult",
     "Outcome",
     "Reason",
     "ExecutiveError",
@@ -57,10 +63,11 @@ __all__ = [
 _TYPES = {
     "CONTROLLERS": "executive.task.control",
     "TaskSpec": "executive.task.spec",
-    "RunResult": "executive.run.result",
-    "StepResult": "executive.run.result",
-    "SubResult": "executive.run.result",
-    "Comparison": "executive.run.compare",
+    "RunResult": "executive.execution.result",
+    "StepResult": "executive.execution.result",
+    "SubResult": "executive.execution.result",
+    "Comparison": "executive.execution.compare",
+    "CampaignResult": "executive.execution.campaign",
     "Outcome": "executive.outcome",
     "Reason": "executive.outcome",
     "ExecutiveError": "executive.errors",
@@ -107,7 +114,7 @@ def run(task: "TaskSpec", *, controller: str | None = None, seed: int | None = N
         ``report()`` (the ``report.json`` document). Expected failures are outcomes in it;
         only faults (a missing asset, a simulator that went away) raise :class:`ExecutiveError`.
     """
-    from executive.run.runner import run_task
+    from executive.execution.runner import run_task
 
     if seed is not None:
         task = task.with_seed(seed)
@@ -124,7 +131,35 @@ def compare(task: "TaskSpec", *, controllers: Sequence[str] | None = None, seed:
     ``report.json`` there. The result's ``outcomes()`` and ``headline()`` are markdown tables.
     ``controllers`` defaults to every registered one.
     """
-    from executive.run.compare import compare as _compare
+    from executive.execution.compare import compare as _compare
     from executive.task.control import CONTROLLER_NAMES
 
     return _compare(task, controllers=CONTROLLER_NAMES if controllers is None else controllers, seed=seed, report_dir=report_dir, keyframes=keyframes, log=log)
+
+
+def campaign(task: "TaskSpec", *, episodes: int, report_dir: str | Path, controllers: Sequence[str] | None = None,
+             gains: str = "nominal", workers: int | None = None, cluster: str | None = None,
+             sequential: bool = False, progress: bool = False) -> "CampaignResult":
+    """Run (or resume) a success-rate campaign: ``episodes`` scenes drawn from ``task.variation``, per controller.
+
+    Episode *i* draws its scene and seed from (``task.seed``, *i*), so the records do not depend
+    on ``workers``, order or machine. Each finished episode is appended to
+    ``report_dir/episodes.jsonl`` at once; calling again with the same arguments resumes.
+    ``summary.md``/``summary.json`` and ``plots/`` are written at the end (and on Ctrl-C).
+
+    Args:
+        controllers: default the task's own controller only.
+        gains: ``"nominal"`` or ``"robust"`` (:mod:`executive.task.robust_gains`).
+        workers: local worker processes (default: the cores available).
+        cluster: a Dask scheduler's address (``tcp://host:8786``) instead of local processes.
+        sequential: stop once every pair of controllers is decided (:mod:`executive.evaluation.sequential`).
+        progress: a tqdm bar on stderr.
+
+    Raises:
+        CampaignError: ``report_dir`` holds another campaign. SpecError: a drawn scene breaks a rule.
+    """
+    from executive.execution.campaign import CampaignPlan, run_campaign
+
+    names = (task.controller.name,) if controllers is None else tuple(controllers)
+    plan = CampaignPlan(task=task, episodes=episodes, controllers=names, gains=gains, sequential=sequential)
+    return run_campaign(plan, report_dir, workers=workers, cluster=cluster, progress=progress)

@@ -98,3 +98,28 @@ def test_two_runs_in_one_process_do_not_see_each_other():
     again = ex.run(task, controller="mbsmc", seed=5, metrics=False)
     assert [(s.reason, s.detail, s.t_end) for s in first.steps] == [(s.reason, s.detail, s.t_end) for s in again.steps]
     assert np.array_equal(first.log["q"], again.log["q"]) and np.array_equal(first.log["tau"], again.log["tau"])
+
+
+def test_importing_the_execution_package_leaves_ex_run_a_function():
+    """``executive.execution`` is a sub-package name, not ``run``: importing it must not shadow the API's ``ex.run``."""
+    code = ("import executive as ex, executive.execution.runner, executive.execution.campaign; "
+            "assert callable(ex.run) and callable(ex.compare) and callable(ex.campaign), ex.run")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.slow
+def test_a_campaign_from_the_api_writes_one_line_per_episode_and_resumes(tmp_path):
+    """Two open_window episodes of a varied vessel position: two records; the same call again runs nothing new."""
+    task = ex.load_task(ROOT / "tasks" / "lab_variation.yaml").updated({
+        "steps": ["open_window"],
+        "variation": {"scene.vessel.xy": {"normal": {"std": 0.002, "truncate": [-0.004, 0.004]}, "offset": True,
+                                          "why": "a hand-placed vessel"}}})
+    first = ex.campaign(task, episodes=2, report_dir=tmp_path, controllers=("mbsmc",), workers=1)
+    assert first.complete and len(first.records) == 2 and first.resumed == 0
+    assert {r.index for r in first.records} == {0, 1} and all(r.controller == "mbsmc" for r in first.records)
+    assert len((tmp_path / "episodes.jsonl").read_text().splitlines()) == 2
+    again = ex.campaign(task, episodes=2, report_dir=tmp_path, controllers=("mbsmc",), workers=1)
+    assert again.resumed == 2 and len(again.records) == 2
+    assert len((tmp_path / "episodes.jsonl").read_text().splitlines()) == 2  # nothing run twice, nothing duplicated
+    assert (tmp_path / "summary.md").is_file()

@@ -25,7 +25,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("executive.sim",),
     ("executive.motion",),
     ("executive.control",),
-    ("executive.run",),
+    ("executive.execution",),
     ("executive",),  # the public API (__init__) sits on top
 )
 
@@ -137,7 +137,7 @@ def test_evaluation_is_pure_and_matplotlib_loads_only_in_the_plots():
 
 def test_a_run_without_plots_never_imports_matplotlib():
     """Memory: a task run (and import executive) must not pay for the plotting library."""
-    code = ("import sys, executive as ex; from executive.run import runner, compare; "
+    code = ("import sys, executive as ex; from executive.execution import runner, compare; "
             "print('matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert out.stdout.strip() == "False"

@@ -23,8 +23,8 @@ import run_task
 from executive.evaluation.campaign import summarize
 from executive.evaluation.records import WALL_CLOCK, EpisodeRecord, StepRecord
 from executive.evaluation.stats import compare_rates, wilson_interval
-from executive.run.campaign import CampaignError, CampaignPlan, read_records, run_campaign
-from executive.run.job import EpisodeJob, EpisodeOutput
+from executive.execution.campaign import CampaignError, CampaignPlan, read_records, run_campaign
+from executive.execution.job import EpisodeJob, EpisodeOutput
 from executive.task.spec import load_task
 
 from conftest import ROOT
@@ -186,7 +186,7 @@ def test_campaign_flags_are_checked_strictly(argv, words, capsys):
 
 
 def test_an_unreachable_scheduler_is_exit_2_in_one_line(ow_task, tmp_path: Path, capsys, monkeypatch):
-    monkeypatch.setattr("executive.run.pool.DaskPool.connect",
+    monkeypatch.setattr("executive.execution.pool.DaskPool.connect",
                         lambda self: (_ for _ in ()).throw(OSError(f"cannot reach the Dask scheduler at {self.address}")))
     argv = ["--task", ow_task.source, "--episodes", "2", "--report", str(tmp_path), "--cluster", "tcp://127.0.0.1:1",
             "--quiet"]
@@ -262,7 +262,7 @@ def test_the_same_campaign_on_two_workers_and_on_a_dask_cluster_gives_the_same_r
 @pytest.mark.slow
 def test_a_replay_file_reproduces_its_episode_exactly_pushes_included(reference):
     """`run_task.py --task DIR/episodes/<i>/task.yaml` is the episode: the same steps, times and metrics."""
-    from executive.run.runner import run_task
+    from executive.execution.runner import run_task
 
     rec = next(r for r in read_records(reference / "episodes.jsonl") if r.pulses)
     task = load_task(reference / rec.task_file)

@@ -20,12 +20,12 @@ from pathlib import Path
 
 import pytest
 
-import executive.run.compare  # noqa: F401  - imported before a test patches the runner it binds at import
+import executive.execution.compare  # noqa: F401  - imported before a test patches the runner it binds at import
 import run_task
 from executive.errors import SimulatorError
 from executive.outcome import Outcome, Reason
-from executive.run.machine import Entered, Exited, Record
-from executive.run.result import RunResult, StepResult
+from executive.execution.machine import Entered, Exited, Record
+from executive.execution.result import RunResult, StepResult
 from executive.task.spec import load_task
 
 from conftest import DEFAULT_TASK, ROOT
@@ -57,7 +57,7 @@ def _scripted(monkeypatch, fn) -> list:
         calls.append(task)
         return fn(task, progress)
 
-    monkeypatch.setattr("executive.run.runner.run_task", run_task_)
+    monkeypatch.setattr("executive.execution.runner.run_task", run_task_)
     return calls
 
 
@@ -114,7 +114,7 @@ def test_help_documents_check_the_exit_codes_and_what_a_failed_report_write_does
 def test_an_unwritable_report_dir_exits_2_before_the_run_starts(mode, monkeypatch, capsys, tmp_path: Path):
     """/proc/x cannot be created: the user learns it in a second, not after the whole run."""
     calls = _scripted(monkeypatch, lambda task, progress: pytest.fail("the run must not start"))
-    monkeypatch.setattr("executive.run.compare.compare", lambda *a, **k: pytest.fail("the comparison must not start"))
+    monkeypatch.setattr("executive.execution.compare.compare", lambda *a, **k: pytest.fail("the comparison must not start"))
     assert run_task.main(["--report", "/proc/x", "--quiet", *mode]) == 2
     err = capsys.readouterr().err
     assert not calls and err == "run_task.py: --report /proc/x: cannot write there (No such file or directory)\n"
@@ -137,7 +137,7 @@ def test_a_full_disk_while_writing_the_report_still_prints_the_table(monkeypatch
     def disk_full(report, directory):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr("executive.run.report.write_report", disk_full)
+    monkeypatch.setattr("executive.execution.report.write_report", disk_full)
     assert run_task.main(["--report", str(tmp_path / "out"), "--quiet"]) == 0
     out, err = capsys.readouterr()
     assert "open_window" in out and "close_window" in out and "SUCCESS" in out
@@ -147,13 +147,13 @@ def test_a_full_disk_while_writing_the_report_still_prints_the_table(monkeypatch
 
 def test_a_full_disk_in_compare_mode_still_prints_the_summary(monkeypatch, capsys, tmp_path: Path):
     """Compare mode keeps its runs when a report, the markdown or a plot cannot be written."""
-    monkeypatch.setattr("executive.run.compare.run_task", lambda task, **kw: _result(task.with_controller(kw["controller"])))
+    monkeypatch.setattr("executive.execution.compare.run_task", lambda task, **kw: _result(task.with_controller(kw["controller"])))
 
     def disk_full(*a, **k):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr("executive.run.compare.write_report", disk_full)
-    monkeypatch.setattr("executive.run.compare._write", disk_full)
+    monkeypatch.setattr("executive.execution.compare.write_report", disk_full)
+    monkeypatch.setattr("executive.execution.compare._write", disk_full)
     assert run_task.main(["--controller", "all", "--report", str(tmp_path / "cmp"), "--quiet"]) == 0
     out, err = capsys.readouterr()
     assert "MBSMC" in out and "NMBSMC" in out and "PID" in out
@@ -253,7 +253,7 @@ def test_two_ctrl_c_in_quick_succession_leave_a_report_that_agrees_with_what_com
 # ----------------------------------------------------------------------------- the table
 def test_the_table_keeps_the_end_of_a_long_detail_where_its_numbers_are():
     """'… 29.9 mm above the socket floor, at t = 35.12 s' is what the user needs: cut the middle, not the end."""
-    from executive.run.report import step_table
+    from executive.execution.report import step_table
 
     detail = ("lower_into_holder: vessel struck the holder rim with 34.4 N, 29.9 mm above the socket floor, "
               "while lowering the vessel along the holder's axis at t = 35.12 s")

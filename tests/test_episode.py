@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from executive.outcome import Outcome, Reason
-from executive.run.steps import vessel as vessel_steps
-from executive.run.episode import Episode, Streams
+from executive.execution.steps import vessel as vessel_steps
+from executive.execution.episode import Episode, Streams
 from executive.task.spec import load_task
 
 from conftest import DEFAULT_TASK
@@ -69,7 +69,7 @@ def test_a_release_that_fails_keeps_the_vessel_in_hand():
 @pytest.mark.slow
 def test_the_world_holds_only_the_finger_gear_after_every_step_of_a_full_episode():
     """No constraint fakes a grasp at any time: after each step the world's only constraint is the Hand-E's gear."""
-    from executive.run.runner import run_task
+    from executive.execution.runner import run_task
 
     seen: dict[str, list] = {}
 

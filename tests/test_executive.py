@@ -9,7 +9,7 @@ import pytest
 
 import run_task
 from executive.outcome import Reason
-from executive.run.runner import run_task as run
+from executive.execution.runner import run_task as run
 from executive.task.spec import TaskSpec, load_task
 
 from conftest import DEFAULT_TASK

@@ -253,7 +253,7 @@ def test_candidates_grasp_at_least_wherever_the_nominal_did_and_more_near_the_si
 def test_mbsmc_completes_the_whole_task_from_15_mm_beside_the_far_side_wall(cell):
     """15 mm from the +y wall (the far one from the robot): the pick turns 55–65°, the rest of the task follows it.
     (Beside the −y wall the same turn would bring the forearm down onto the bench: see the report.)"""
-    from executive.run.runner import run_task
+    from executive.execution.runner import run_task
     from executive.task.spec import TaskSpec, load_task
 
     task = load_task(DEFAULT_TASK)
@@ -272,7 +272,7 @@ def test_mbsmc_completes_the_whole_task_from_15_mm_beside_the_far_side_wall(cell
 @pytest.mark.slow
 def test_the_default_task_takes_every_nominal_grasp():
     """Nothing in the default cell blocks a nominal grasp: every choose sub-state that runs keeps it, checking one."""
-    from executive.run.runner import run_task
+    from executive.execution.runner import run_task
     from executive.task.spec import load_task
 
     result = run_task(load_task(DEFAULT_TASK), controller="mbsmc", metrics=False, keep_log=False)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import pytest
 
 from executive.errors import ExecutiveError, SpecError
-from executive.run.machine import (
+from executive.execution.machine import (
     Entered,
     Event,
     Exited,

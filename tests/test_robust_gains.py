@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import executive.run.runner  # noqa: F401 - imported before a test patches it (executive.run is also a function)
+import executive.execution.runner  # noqa: F401 - imported before a test patches the runner it binds
 import run_task
 from executive.control import tune
 from executive.task.draw import draw_episode
@@ -72,7 +72,7 @@ def test_gains_robust_runs_the_robust_set(monkeypatch, capsys):
         seen.append(task.controller)
         raise KeyboardInterrupt  # nothing to run: the controller section is what is checked
 
-    monkeypatch.setattr("executive.run.runner.run_task", fake_run)
+    monkeypatch.setattr("executive.execution.runner.run_task", fake_run)
     assert run_task.main(["--controller", "pid", "--gains", "robust", "--quiet"]) == 1
     assert seen[0].name == "pid" and seen[0].gains == ROBUST_GAINS["pid"]
 

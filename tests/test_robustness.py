@@ -11,7 +11,7 @@ import math
 import pytest
 
 from executive.outcome import Reason
-from executive.run.runner import run_task
+from executive.execution.runner import run_task
 from executive.task.spec import load_task
 
 from conftest import DEFAULT_TASK

@@ -15,10 +15,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import executive.run.runner  # noqa: F401 - imported before a test patches it (executive.run is also a function)
+import executive.execution.runner  # noqa: F401 - imported before a test patches the runner it binds
 import run_task
 from executive.evaluation.video import VideoRecorder, caption_of
-from executive.run.result import RunResult, StepResult
+from executive.execution.result import RunResult, StepResult
 from executive.outcome import Reason
 from executive.task.spec import load_task
 
@@ -77,7 +77,7 @@ def test_video_flag_wires_a_recorder_into_the_run_and_reports_the_file(monkeypat
         steps = tuple(StepResult(s.name, Reason.OK, "", 0.0, 1.5, 0.0, 1, s.name) for s in task.steps)
         return RunResult(task.source, task.sha256, task.controller.name, {}, task.seed, steps, 1.5, 0.1, 0.0)
 
-    monkeypatch.setattr("executive.run.runner.run_task", fake_run)
+    monkeypatch.setattr("executive.execution.runner.run_task", fake_run)
     out = tmp_path / "videos" / "e.mp4"
     assert run_task.main(["--task", str(DEFAULT_TASK), "--video", str(out), "--quiet"]) == 0
     assert f"video: {out} (15 frames, 10 per simulated second)" in capsys.readouterr().out
@@ -85,7 +85,7 @@ def test_video_flag_wires_a_recorder_into_the_run_and_reports_the_file(monkeypat
 
 
 def test_a_run_without_video_never_imports_imageio():
-    code = ("import sys, run_task; run_task.parse_args(['--quiet']); from executive.run import runner, campaign; "
+    code = ("import sys, run_task; run_task.parse_args(['--quiet']); from executive.execution import runner, campaign; "
             "print('imageio' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert out.stdout.strip() == "False"
@@ -94,7 +94,7 @@ def test_a_run_without_video_never_imports_imageio():
 @pytest.mark.slow
 def test_a_real_episode_is_recorded_at_ten_frames_per_simulated_second(tmp_path: Path):
     """open_window (≈ 15 s simulated) to an MP4 through the episode's own world: ≥ 10 frames per simulated second."""
-    from executive.run.runner import run_task
+    from executive.execution.runner import run_task
 
     task = load_task(DEFAULT_TASK).updated({"steps": ["open_window"]})
     with VideoRecorder(tmp_path / "ep.mp4", width=160, height=112, title="mbsmc") as rec:

@@ -1,6 +1,6 @@
 """Keyframes: a picture of the cell as each step ends, rendered headless.
 
-:class:`KeyframeRecorder` is a ``keyframes`` callback for :func:`executive.run.runner.run_task`:
+:class:`KeyframeRecorder` is a ``keyframes`` callback for :func:`executive.execution.runner.run_task`:
 the runner calls it as ``recorder(episode, step_name)`` when a step exits (success or
 failure; skipped steps are never entered), and it writes ``directory/<step>.png`` with
 PyBullet's TinyRenderer through :meth:`executive.sim.world.World.render` — no display needed.

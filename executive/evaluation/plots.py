@@ -2,7 +2,7 @@
 
 The campaign plots (``campaign_*``) take the summary document of
 :func:`executive.evaluation.campaign.summarize`. The others take runs shaped like
-:class:`executive.run.result.RunResult` (``controller``,
+:class:`executive.execution.result.RunResult` (``controller``,
 ``log`` — the per-cycle arrays ``t, q, qd, q_ref, qd_ref, tau`` — and ``steps`` with their
 sub-states) and writes one PNG, returning its path. Runs with an empty log (a controller
 that could not run) are left out of the curves and kept in the timeline.

@@ -1,6 +1,6 @@
 """One finished campaign episode as a typed record, and its one JSON line in ``episodes.jsonl``.
 
-A record is what the campaign keeps of a run (:mod:`executive.run.campaign`): which episode
+A record is what the campaign keeps of a run (:mod:`executive.execution.campaign`): which episode
 and controller, its seed and drawn values, the outcome of every step, the simulated time and
 a few key metrics per step. Everything in it is a pure function of (task, controller, campaign
 seed, index) **except** the ``wall`` mapping — wall-clock time of the episode and its planning

@@ -1,7 +1,7 @@
 """The comparison's tables: the paper's layout, the step-outcome matrix, markdown and CSV.
 
 Pure builders (no simulator): they take runs shaped like a run result (:class:`RunLike`)
-and return text. Compare mode (:mod:`executive.run.compare`) runs the controllers and
+and return text. Compare mode (:mod:`executive.execution.compare`) runs the controllers and
 writes these into ``comparison.md`` and ``comparison.csv``.
 
 The tables use each run's whole-run metrics (``RunResult.metrics``, keys as
@@ -14,7 +14,7 @@ in a table that fits a screen. Every value is marked against the paper's thresho
 simulation values stand beside ours with the ratio ours / paper.
 
 The builders (:func:`metric_cells`, :func:`comparison_markdown`, :func:`comparison_csv`)
-take anything shaped like :class:`RunLike` (an :class:`executive.run.runner.RunResult` is
+take anything shaped like :class:`RunLike` (an :class:`executive.execution.runner.RunResult` is
 one), so they are tested without a simulator.
 """
 
@@ -61,7 +61,7 @@ class SubstateLike(Protocol):
 
 
 class StepLike(Protocol):
-    """One step's outcome, as the tables read it (:class:`executive.run.runner.StepResult`)."""
+    """One step's outcome, as the tables read it (:class:`executive.execution.runner.StepResult`)."""
 
     @property
     def name(self) -> str: ...
@@ -80,7 +80,7 @@ class StepLike(Protocol):
 
 
 class RunLike(Protocol):
-    """One controller's run, as the tables read it (:class:`executive.run.runner.RunResult`)."""
+    """One controller's run, as the tables read it (:class:`executive.execution.runner.RunResult`)."""
 
     @property
     def controller(self) -> str: ...

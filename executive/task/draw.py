@@ -63,7 +63,7 @@ class EpisodeDraw:
         index: the episode's number in the campaign (0-based).
         seed: its task seed.
         values: ``{key path: drawn value}`` (final values, offsets applied); pushes as ``push[k].<what>``.
-        pushes: the pushes that happen (probability drawn), applied live (:mod:`executive.run.job`).
+        pushes: the pushes that happen (probability drawn), applied live (:mod:`executive.execution.job`).
         task: the concrete task: variation applied and removed, ``seed`` set.
     """
 

@@ -160,7 +160,7 @@ class CartesianSpec(Frozen):
 
 
 class PlacementSpec(Frozen):
-    """How the held vessel is set down (``placement``): see :mod:`executive.run.placement`.
+    """How the held vessel is set down (``placement``): see :mod:`executive.execution.placement`.
 
     ``position`` is the paper's (lower to just above the support, release); ``guarded`` stops
     on the wrist F/T sensor's contact and never pushes through a rim; ``search`` adds a spiral

@@ -1,6 +1,6 @@
 """The task file's ``variation`` section: how a real lab cell differs from the nominal task, as distributions.
 
-A campaign (:mod:`executive.run.campaign`) runs many episodes of one task; episode *i* draws
+A campaign (:mod:`executive.execution.campaign`) runs many episodes of one task; episode *i* draws
 its own concrete scene from this section (:mod:`executive.task.draw`). The section maps key
 paths of the task schema — the same paths the loader's errors name — to distributions::
 

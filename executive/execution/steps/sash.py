@@ -15,10 +15,10 @@ import numpy as np
 from executive.motion.collision import HANDLE_GRIP
 from executive.motion.grasps import Grasps, fixed, handle_candidates
 from executive.outcome import Outcome, Reason
-from executive.run.episode import Episode
-from executive.run.machine import Leaf
-from executive.run.monitors import Sample
-from executive.run.steps.common import Do, adopt, choose, chosen, close_on, release, vessel_now
+from executive.execution.episode import Episode
+from executive.execution.machine import Leaf
+from executive.execution.monitors import Sample
+from executive.execution.steps.common import Do, adopt, choose, chosen, close_on, release, vessel_now
 from executive.task.spec import TaskSpec
 
 SASH_TOL = 0.005  #: sash position tolerance for "open" / "closed" (m)

@@ -42,7 +42,7 @@ from executive.motion.poses import GraspGeometry
 from executive.motion.trajectory import Trajectory
 from executive.outcome import Outcome, Reason
 from executive.robot import FINGER_LINKS
-from executive.run.monitors import Expected, Sample, SafetyMonitor
+from executive.execution.monitors import Expected, Sample, SafetyMonitor
 from executive.sim.ft import WristFTSensor
 from executive.sim.model import ArmModel
 from executive.sim.plant import Plant

@@ -3,7 +3,7 @@
 :func:`run_episode` is the one function every backend calls — a local worker process or a Dask
 worker on another machine — so a campaign's results do not depend on where they ran. It is a
 pure function of the job: the concrete task (drawn by the parent, :mod:`executive.task.draw`)
-is run by :func:`executive.run.runner.run_task` with its own PyBullet DIRECT client, opened
+is run by :func:`executive.execution.runner.run_task` with its own PyBullet DIRECT client, opened
 and closed inside the call.
 
 Pushes "at a random time within a named step" (:class:`~executive.task.variation.PushSpec`)
@@ -29,8 +29,8 @@ import numpy as np
 from executive.errors import ExecutiveError
 from executive.evaluation.records import EpisodeRecord, StepRecord, key_metrics
 from executive.outcome import Reason
-from executive.run.machine import Entered, Event
-from executive.run.result import RunResult, not_run
+from executive.execution.machine import Entered, Event
+from executive.execution.result import RunResult, not_run
 from executive.task.draw import DrawnPush, concrete_yaml, with_pulses
 from executive.task.spec import TaskSpec
 
@@ -124,7 +124,7 @@ def crashed_record(job: EpisodeJob, detail: str, *, wall_s: float = 0.0) -> Epis
 
 def run_episode(job: EpisodeJob) -> EpisodeOutput:
     """Run one episode (module docstring); expected failures and faults are in the record, never raised."""
-    from executive.run.runner import run_task  # late: the parent process never needs the simulator
+    from executive.execution.runner import run_task  # late: the parent process never needs the simulator
 
     wall0 = time.perf_counter()
     pushes = LivePushes(job.pushes)

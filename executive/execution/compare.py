@@ -6,7 +6,7 @@ seed, so every run sees the same cell) and, given a report directory, writes::
 
     comparison.md               the tables (executive.evaluation.tables), readable as rendered markdown
     comparison.csv              the same numbers, one tidy row per value
-    <controller>/report.json    each run's own report (executive.run.report schema)
+    <controller>/report.json    each run's own report (executive.execution.report schema)
     <controller>/keyframes/<step>.png   the cell as each step ended (headless TinyRenderer)
     plots/joints_<controller>.png       joint angle, velocity, acceleration, jerk, snap vs time
     plots/torques.png, plots/tcp_path.png, plots/timeline.png
@@ -28,10 +28,10 @@ from executive.evaluation.tables import comparison_csv, comparison_markdown, hea
     success_matrix
 from executive.outcome import Reason
 from executive.robot import TORQUE_LIMITS
-from executive.run.machine import Entered, Event, Exited
-from executive.run.report import write_report
-from executive.run.result import RunResult, not_run
-from executive.run.runner import run_task
+from executive.execution.machine import Entered, Event, Exited
+from executive.execution.report import write_report
+from executive.execution.result import RunResult, not_run
+from executive.execution.runner import run_task
 from executive.task.control import CONTROLLER_NAMES
 from executive.task.spec import TaskSpec
 
@@ -43,7 +43,7 @@ class Comparison:
     """What :func:`compare` did.
 
     Attributes:
-        runs: one result per controller that was started (:func:`~executive.run.result.not_run`
+        runs: one result per controller that was started (:func:`~executive.execution.result.not_run`
             for one that could not run: its first step carries the fault).
         errors: ``{controller: one-line fault}`` for the runs that could not run.
         files: every file written, markdown and CSV first (none without a report directory).

@@ -1,6 +1,6 @@
 """Success-rate campaigns: N episodes of a varied task per controller, in parallel, resumable, nothing lost.
 
-:func:`run_campaign` plans the episodes, runs them on a backend (:mod:`executive.run.pool`:
+:func:`run_campaign` plans the episodes, runs them on a backend (:mod:`executive.execution.pool`:
 local worker processes, or a Dask scheduler) and writes, in the campaign directory ``DIR``::
 
     campaign.json              what this campaign is (task, variation, N, controllers, gains, seed,
@@ -27,7 +27,7 @@ duplicated. A different campaign in a used ``DIR`` is a :class:`CampaignError` (
 (:mod:`executive.evaluation.sequential`, which states the guarantee).
 
 **Crashes and Ctrl-C.** A worker that dies costs only its episode, recorded as
-``worker_crashed`` (:mod:`executive.run.pool`). The first Ctrl-C stops the campaign: running
+``worker_crashed`` (:mod:`executive.execution.pool`). The first Ctrl-C stops the campaign: running
 episodes are dropped (a rerun redoes them), the finished ones are kept and summarised; further
 Ctrl-Cs are ignored until the summary is written.
 """
@@ -49,8 +49,8 @@ from executive.errors import ExecutiveError
 from executive.evaluation.campaign import markdown, replay_command, summarize
 from executive.evaluation.records import EpisodeRecord, json_safe
 from executive.evaluation.sequential import decide, settled
-from executive.run.job import EpisodeJob, EpisodeOutput
-from executive.run.pool import DaskPool, LocalPool
+from executive.execution.job import EpisodeJob, EpisodeOutput
+from executive.execution.pool import DaskPool, LocalPool
 from executive.task.draw import draw_episode, write_concrete
 from executive.task.robust_gains import GAIN_SETS, controller_for
 from executive.task.spec import TaskSpec
@@ -272,7 +272,7 @@ def run_campaign(plan: CampaignPlan, directory: str | Path, *, workers: int | No
         cluster: a Dask scheduler's address (``tcp://host:8786``) instead of local processes.
         progress: a tqdm bar on stderr (episodes done, successes per controller, ETA).
         log: one-line messages (stopping, crashes); default stderr.
-        episode_fn: the function a worker runs (default :func:`executive.run.job.run_episode`; tests crash it).
+        episode_fn: the function a worker runs (default :func:`executive.execution.job.run_episode`; tests crash it).
         stop: polled between episodes; True stops the campaign like Ctrl-C does (tests interrupt with it).
 
     Raises:

@@ -1,8 +1,8 @@
 """Where a campaign's episodes run: a local pool of worker processes, or a Dask distributed cluster.
 
 Both backends take the same jobs and the same episode function
-(:func:`executive.run.job.run_episode`) and report each finished episode to the caller, in
-the order they finish; the caller (:mod:`executive.run.campaign`) is the one writer of results.
+(:func:`executive.execution.job.run_episode`) and report each finished episode to the caller, in
+the order they finish; the caller (:mod:`executive.execution.campaign`) is the one writer of results.
 
 :class:`LocalPool` (the default, no scheduler needed) runs each episode in a process of its
 own, at most ``workers`` at a time, forked from a ``forkserver`` that has imported the
@@ -10,7 +10,7 @@ simulator stack once (so a new process costs milliseconds, not the imports). One
 episode is what makes a crash cost exactly its episode: a process that dies — a segfault, the
 kernel's OOM killer — without sending its result is that episode, recorded as
 ``worker_crashed`` with its exit signal, and the pool goes on. Each process opens and closes
-its own PyBullet DIRECT client (:func:`~executive.run.runner.run_task` does, per episode), and
+its own PyBullet DIRECT client (:func:`~executive.execution.runner.run_task` does, per episode), and
 ignores SIGINT: Ctrl-C is the campaign's to handle (it stops the pool, which kills what runs).
 
 :class:`DaskPool` submits the same function to a ``distributed`` scheduler
@@ -33,14 +33,14 @@ from collections.abc import Callable, Sequence
 from multiprocessing.connection import wait
 from typing import Any
 
-from executive.run.job import EpisodeJob, EpisodeOutput, crashed_record
+from executive.execution.job import EpisodeJob, EpisodeOutput, crashed_record
 
 __all__ = ["EpisodeFn", "Done", "LocalPool", "DaskPool", "available_cores"]
 
 EpisodeFn = Callable[[EpisodeJob], EpisodeOutput]
 #: Called with each finished job and what it produced (a crash already turned into a record).
 Done = Callable[[EpisodeJob, EpisodeOutput], None]
-_PRELOAD = ["executive.run.job", "executive.run.runner"]
+_PRELOAD = ["executive.execution.job", "executive.execution.runner"]
 
 
 def available_cores() -> int:
@@ -76,7 +76,7 @@ class LocalPool:
     """At most ``workers`` episode processes at a time on this machine (module docstring)."""
 
     def __init__(self, workers: int | None = None, *, fn: EpisodeFn | None = None, poll_s: float = 0.2) -> None:
-        from executive.run.job import run_episode
+        from executive.execution.job import run_episode
 
         self.workers = max(1, workers or available_cores())
         self.fn = fn or run_episode
@@ -166,7 +166,7 @@ class DaskPool:
 
     def __init__(self, address: str, *, fn: EpisodeFn | None = None, poll_s: float = 0.25,
                  connect_timeout_s: float = 20.0) -> None:
-        from executive.run.job import run_episode
+        from executive.execution.job import run_episode
 
         self.address = address
         self.fn = fn or run_episode

@@ -2,7 +2,7 @@
 
 A task is a :class:`Sequence` of steps, a step a :class:`Sequence` of sub-states, and a
 :class:`Leaf` does the work. Containers are states too, so they nest to any depth. These
-are definitions only; :func:`executive.run.machine.run` walks them.
+are definitions only; :func:`executive.execution.machine.run` walks them.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 :func:`run_task` builds the episode (world, plant, controller), runs the task's state
 machine on simulated time, holds the arm under control after an abort (the vessel is never
-dropped on purpose), and returns a :class:`~executive.run.result.RunResult` — always, also
+dropped on purpose), and returns a :class:`~executive.execution.result.RunResult` — always, also
 after a failure or Ctrl-C. A run is a pure function of (task, controller, seed): nothing it
 uses outlives it (its PyBullet client is closed, its models and logs are its own).
 """
@@ -19,10 +19,10 @@ import numpy as np
 from executive.evaluation.metrics import RunLog, evaluate_run
 from executive.outcome import Reason
 from executive.robot import FINGER_LINKS, TORQUE_LIMITS
-from executive.run.episode import Episode
-from executive.run.machine import Entered, Event, Exited, Trace, run
-from executive.run.result import RunResult, StepResult, SubResult
-from executive.run.steps import build_task
+from executive.execution.episode import Episode
+from executive.execution.machine import Entered, Event, Exited, Trace, run
+from executive.execution.result import RunResult, StepResult, SubResult
+from executive.execution.steps import build_task
 from executive.sim.model import ArmModel
 from executive.task.spec import TaskSpec
 

@@ -13,10 +13,10 @@ import numpy as np
 
 from executive.outcome import Outcome, Reason
 from executive.robot import FINGER_OPEN
-from executive.run.episode import Episode
-from executive.run.machine import Abort, Leaf, Retry, Sequence
-from executive.run.steps.sash import close_window, open_window
-from executive.run.steps.vessel import grasp_vessel, place_in_holder, return_vessel
+from executive.execution.episode import Episode
+from executive.execution.machine import Abort, Leaf, Retry, Sequence
+from executive.execution.steps.sash import close_window, open_window
+from executive.execution.steps.vessel import grasp_vessel, place_in_holder, return_vessel
 from executive.task.spec import STEP_NAMES, PolicySpec, TaskSpec
 
 __all__ = ["build_task", "STEP_BUILDERS", "Step"]

@@ -2,7 +2,7 @@
 
 :class:`RunResult` holds every step's :class:`StepResult` (with its sub-states), the run's
 times and metrics, and — unless the run was asked to drop it — the per-cycle log.
-:meth:`RunResult.report` is the ``report.json`` document (schema in :mod:`executive.run.report`).
+:meth:`RunResult.report` is the ``report.json`` document (schema in :mod:`executive.execution.report`).
 """
 
 from __future__ import annotations
@@ -125,7 +125,7 @@ class RunResult:
         return replace(self, log={})
 
     def report(self) -> dict[str, Any]:
-        """The ``report.json`` document: strict JSON (NaN/Inf as null), schema in :mod:`executive.run.report`."""
+        """The ``report.json`` document: strict JSON (NaN/Inf as null), schema in :mod:`executive.execution.report`."""
         steps = []
         for s in self.steps:
             steps.append({

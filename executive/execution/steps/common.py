@@ -1,7 +1,7 @@
 """What every step is built from: the one-call sub-state, the physical readings steps decide on, the grasp choice, the gripper.
 
-Every sub-state is a :class:`~executive.run.machine.Leaf` doing one thing on the
-:class:`~executive.run.episode.Episode` (plan a transit, follow a line, close the gripper,
+Every sub-state is a :class:`~executive.execution.machine.Leaf` doing one thing on the
+:class:`~executive.execution.episode.Episode` (plan a transit, follow a line, close the gripper,
 verify). Success is always read off the simulated state — contacts on both pads, where the
 vessel is, how far the sash is open — never assumed from a command having run.
 
@@ -24,9 +24,9 @@ from executive.motion.grasps import CollisionModels, GraspCandidate, GraspChecks
 from executive.motion.poses import SET_DOWN
 from executive.outcome import Outcome, Reason
 from executive.robot import FINGER_OPEN, pad_gap
-from executive.run.episode import Episode
-from executive.run.machine import Leaf
-from executive.run.monitors import Sample
+from executive.execution.episode import Episode
+from executive.execution.machine import Leaf
+from executive.execution.monitors import Sample
 
 VESSEL_NEAR = frozenset((f, "vessel") for f in FINGERS)  # the fingers straddle the free vessel by design
 

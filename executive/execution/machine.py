@@ -32,7 +32,7 @@ from dataclasses import dataclass, replace
 from typing import Generic, TypeAlias, TypeVar
 
 from executive.outcome import Outcome, Reason
-from executive.run.states import (
+from executive.execution.states import (
     Abort,
     FailurePolicy,
     Leaf,

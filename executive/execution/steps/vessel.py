@@ -2,7 +2,7 @@
 
 The vessel is gripped across its diameter, approached horizontally through the opening, and
 always carried upright; where it sits in the fingers is measured before it is placed
-(:func:`~executive.run.steps.common.in_hand`). The put-down in the station retraces the
+(:func:`~executive.execution.steps.common.in_hand`). The put-down in the station retraces the
 pick's checked lines. Seated, returned and lifted are checked physically.
 """
 
@@ -15,11 +15,11 @@ import numpy as np
 from executive.motion.grasps import GraspCandidate, Grasps, Mode, fixed, holder_candidates, station_candidates
 from executive.motion.poses import VESSEL_LIFT
 from executive.outcome import Outcome, Reason
-from executive.run.episode import Episode
-from executive.run.machine import Leaf
-from executive.run.monitors import Expected, Sample
-from executive.run.placement import PlacementTuning, guarded_set_down, search_set_down
-from executive.run.steps.common import (VESSEL_NEAR, Do, adopt, choose, close_on, grasp_lost, holder, in_hand,
+from executive.execution.episode import Episode
+from executive.execution.machine import Leaf
+from executive.execution.monitors import Expected, Sample
+from executive.execution.placement import PlacementTuning, guarded_set_down, search_set_down
+from executive.execution.steps.common import (VESSEL_NEAR, Do, adopt, choose, close_on, grasp_lost, holder, in_hand,
                                         pad_forces, raised, release, station, tilt, vessel_bottom)
 from executive.task.spec import TaskSpec
 
@@ -148,7 +148,7 @@ def _tuning(ep: Episode) -> PlacementTuning:
 
 
 def set_down_in_holder(ep: Episode) -> Outcome:
-    """Lower the held vessel into the socket by the task's ``placement.strategy`` (:mod:`executive.run.placement`).
+    """Lower the held vessel into the socket by the task's ``placement.strategy`` (:mod:`executive.execution.placement`).
 
     ``position``: the straight line to ``SET_DOWN`` above the socket floor, a rim strike ending it
     (``holder_collision``); ``guarded`` / ``search``: force-guided by the wrist F/T sensor.
