@@ -226,3 +226,23 @@ def test_the_reference_keeps_the_arm_clear_of_bench_and_station(reference):
     tcp = np.array([m.fk(q)[0] for q in reference.q[::50]])
     assert tcp[:, 2].min() > 0.9 and tcp[:, 0].max() < 0.7
     assert np.all(np.abs(reference.qd) <= 0.8 + 1e-9) and np.all(np.any(reference.qd != 0, axis=0))
+
+
+def test_the_log_joins_its_blocks_in_order_and_take_empties_it():
+    """Three motions of 3000, 10 and 5 cycles: 3015 rows in cycle order, the same from arrays() and take()."""
+    from executive.control.loop import Log
+
+    log = Log()
+    k = 0
+    for rows in (3000, 10, 5):
+        log.reserve(rows)
+        for _ in range(rows):
+            log.row += 1
+            log.t[log.row] = k
+            log.q[log.row] = k
+            k += 1
+    joined = log.arrays()
+    taken = log.take()
+    assert len(taken["t"]) == 3015 and np.array_equal(taken["t"], np.arange(3015.0))
+    assert all(np.array_equal(joined[c], taken[c], equal_nan=True) for c in joined)
+    assert len(log) == 0 and len(log.take()["q"]) == 0 and len(log.arrays()["t"]) == 0  # nothing kept

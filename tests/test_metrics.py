@@ -284,3 +284,20 @@ def test_a_run_log_rejects_arrays_of_the_wrong_shape() -> None:
     q = np.zeros((t.size, 6))
     with pytest.raises(ValueError, match="RunLog.qd"):
         _run(t, q, q, qd=np.zeros((t.size, 5)))
+
+
+def test_a_runlog_copies_writeable_arrays_and_shares_frozen_ones():
+    """A caller's writeable array cannot alias the log; a frozen one, and a slice of the log, cost no copy."""
+    n = 50
+    t = np.arange(n) * 1e-3
+    q = np.zeros((n, 6))
+    frozen = np.zeros((n, 6))
+    frozen.setflags(write=False)
+    rot = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    log = m.RunLog(t=t, q=q, qd=frozen, q_ref=q, qd_ref=q, tau=q, tau_limit=np.full(6, 28.0), tcp_pos=np.zeros((n, 3)),
+                 tcp_pos_ref=np.zeros((n, 3)), tcp_rot=rot, tcp_rot_ref=rot)
+    q[0, 0] = 1.0
+    assert log.q[0, 0] == 0.0 and not log.q.flags.writeable  # copied
+    assert np.shares_memory(log.qd, frozen)  # shared
+    part = log.between(0.010, 0.019)
+    assert len(part.t) == 10 and part.t[0] == pytest.approx(0.010) and np.shares_memory(part.q, log.q)

@@ -97,9 +97,21 @@ class Log:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorded cycles, one array per channel ((n, …), new arrays)."""
-        used = self.row + 1
-        blocks = [*self._done, {k: a[:used] for k, a in self._data.items()}]
+        blocks = self._blocks()
         return {k: np.concatenate([b[k] for b in blocks]) if blocks else np.empty((0, *shape))
+                for k, shape in CHANNELS.items()}
+
+    def _blocks(self) -> list[dict[str, np.ndarray]]:
+        used = self.row + 1
+        return [*self._done, *([{k: a[:used] for k, a in self._data.items()}] if self._data else [])]
+
+    def take(self) -> dict[str, np.ndarray]:
+        """:meth:`arrays`, emptying the log channel by channel as it goes (a run's end: the peak
+        memory is the log plus one channel, not two logs)."""
+        blocks = self._blocks()
+        self._done, self._data, self._base, self.row, self._cap = [], {}, 0, -1, 0
+        self._bind()
+        return {k: np.concatenate([b.pop(k) for b in blocks]) if blocks else np.empty((0, *shape))
                 for k, shape in CHANNELS.items()}
 
 

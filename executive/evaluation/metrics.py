@@ -80,7 +80,11 @@ _SERIES_SHAPES: dict[str, tuple[str, ...]] = {
 
 @dataclass(frozen=True, slots=True)
 class RunLog:
-    """One logged run, uniformly sampled at the control period. Arrays are read-only copies.
+    """One logged run, uniformly sampled at the control period. Arrays are read-only.
+
+    A writeable array given to it is copied (the caller cannot alias it); a read-only float
+    array is kept as it is, so :meth:`between` and a caller that froze its arrays share
+    memory instead of copying a whole run's log.
 
     Attributes:
         t: ``(N,)`` time, s, strictly increasing.
@@ -131,8 +135,10 @@ class RunLog:
                 raise ValueError(f"RunLog.{name}: expected shape {expected}, got {arr.shape}")
 
     def _freeze(self, name: str) -> FloatArray:
-        arr = np.array(getattr(self, name), dtype=float)  # a copy the caller cannot alias
-        arr.setflags(write=False)
+        arr = getattr(self, name)
+        if not (isinstance(arr, np.ndarray) and arr.dtype == np.float64 and not arr.flags.writeable):
+            arr = np.array(arr, dtype=float)  # a copy the caller cannot alias
+            arr.setflags(write=False)
         object.__setattr__(self, name, arr)
         return arr
 
@@ -142,12 +148,13 @@ class RunLog:
         return int(self.tau_limit.size)
 
     def between(self, t0: float | None = None, t1: float | None = None) -> "RunLog":
-        """The samples with ``t0 ≤ t ≤ t1`` (either bound may be open), as a new log."""
+        """The samples with ``t0 ≤ t ≤ t1`` (either bound may be open), as a new log of read-only views."""
         lo = -math.inf if t0 is None else t0 - _TIME_TOL_S
         hi = math.inf if t1 is None else t1 + _TIME_TOL_S
-        keep = (self.t >= lo) & (self.t <= hi)
-        if not keep.any():
+        i0, i1 = int(np.searchsorted(self.t, lo, side="left")), int(np.searchsorted(self.t, hi, side="right"))
+        if i1 <= i0:
             raise ValueError(f"RunLog.between: no samples in [{t0}, {t1}] s")
+        keep = slice(i0, i1)  # t is strictly increasing: the samples in [lo, hi] are one run of indices
         series = {"t": self.t[keep]}
         for name in _SERIES_SHAPES:
             value = getattr(self, name)

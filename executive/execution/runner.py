@@ -78,14 +78,16 @@ def run_task(task: TaskSpec, *, controller: str | None = None, gui: bool = False
         if not trace.outcome.success and trace.outcome.reason is not Reason.INTERRUPTED:
             held = _hold_after_abort(ep)
         sim_time = ep.world.time
-        log = ep.log.arrays()
+        log = ep.log.take() if metrics or keep_log else {}
         gains = ep.controller.gains.model_dump(mode="json")
         name = ep.controller_spec.name
     finally:
         ep.close()
     steps = _steps(task, trace)
     run_metrics: dict[str, Any] = {}
-    if metrics and len(log["t"]) > 2:
+    for a in log.values():
+        a.setflags(write=False)  # the result's log is read-only, and the metrics' RunLog shares it
+    if metrics and len(log.get("t", ())) > 2:
         runlog = _runlog(log, task, ep.kin)
         log["tcp"], log["tcp_ref"] = runlog.tcp_pos, runlog.tcp_pos_ref  # world frame, for the TCP-path plot
         run_metrics = _safe_metrics(runlog, task)
@@ -162,6 +164,8 @@ def _runlog(log: dict[str, np.ndarray], task: TaskSpec, arm: ArmModel) -> RunLog
         P[k], R[k] = arm.fk(log["q"][k])
         Pr[k], Rr[k] = arm.fk(log["q_ref"][k])
     t = np.arange(n) * task.sim.time_step  # the control grid (the log's times are its samples)
+    for a in (t, P, Pr, R, Rr):
+        a.setflags(write=False)  # handed to RunLog without a copy
     return RunLog(t=t, q=log["q"], qd=log["qd"], q_ref=log["q_ref"], qd_ref=log["qd_ref"], tau=log["tau"],
                   tau_limit=np.array(TORQUE_LIMITS), tcp_pos=P, tcp_pos_ref=Pr, tcp_rot=R, tcp_rot_ref=Rr,
                   vessel_axis=log["vessel_axis"], vessel_acc=log["vessel_acc"], glass_force=log["glass_force"],
