@@ -1,7 +1,10 @@
 """Vessel metrics: tilt of the glass and of the liquid's free surface, peak accelerations and forces.
 
 Pure functions (numpy only). The liquid-surface tilt is quasi-static: the angle between the
-vessel's axis and −g_app, g_app = g − a the apparent gravity in the vessel; it ignores sloshing.
+vessel's axis and −g_app, g_app = g − a the apparent gravity in the vessel. A free surface
+follows g_app only as fast as its first slosh mode (:func:`slosh_frequency`, 3–4 Hz for a
+250 mL beaker), so the acceleration fed to it is low-passed at that frequency: a sustained
+acceleration tilts it fully, a millisecond knock (a set-down, a release) does not.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ FloatArray = NDArray[np.float64]
 
 __all__ = [
     "GRAVITY",
+    "slosh_frequency",
     "vessel_tilt",
     "liquid_surface_tilt",
     "peak_tilt",
@@ -25,6 +29,26 @@ __all__ = [
 
 #: Standard gravity (m/s²), world −z; a run's own gravity comes from its task's ``sim.gravity``.
 GRAVITY: tuple[float, float, float] = (0.0, 0.0, -9.81)
+
+
+#: First zero of J1′, the Bessel function's derivative: the first antisymmetric slosh mode's wave number × R.
+_XI_11 = 1.8412
+
+
+def slosh_frequency(radius: float, depth: float, gravity: float = 9.81) -> float:
+    """The first antisymmetric slosh mode of liquid in an upright circular cylinder, Hz.
+
+    ω² = (g·ξ/R)·tanh(ξ·h/R), ξ = 1.8412 (linear potential-flow theory: Abramson, *The Dynamic
+    Behavior of Liquids in Moving Containers*, NASA SP-106, 1966; Ibrahim, *Liquid Sloshing
+    Dynamics*, 2005, ch. 2). 200 mL in a 66 mm bore: 3.7 Hz. An empty vessel (h = 0): 0.
+
+    Args:
+        radius: inner radius R, m (> 0). depth: liquid depth h, m (≥ 0). gravity: m/s².
+    """
+    if radius <= 0 or depth < 0:
+        raise ValueError(f"slosh_frequency: needs R > 0 and h ≥ 0, got R = {radius}, h = {depth}")
+    k = _XI_11 / radius
+    return math.sqrt(gravity * k * math.tanh(k * depth)) / (2.0 * math.pi)
 
 
 # --------------------------------------------------------------------------------------

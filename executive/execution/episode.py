@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from executive.evaluation.vessel import slosh_frequency
 from executive.control import from_spec
 from executive.control.base import Controller
 from executive.control.loop import ControlLoop, Log
@@ -110,7 +111,9 @@ class Episode:
         self.controller_spec = task.controller
         self.controller: Controller = from_spec(task.controller, self.arm)
         self.geometry = GraspGeometry(self.layout)
-        self.monitor = SafetyMonitor(task.safety, self.world, task.sim.gravity)
+        v = task.scene.vessel
+        self.monitor = SafetyMonitor(task.safety, self.world, task.sim.gravity,
+                                     slosh_hz=slosh_frequency(v.radius - v.wall_thickness, v.fill_height, task.sim.gravity))
         tool_mass, tool_com = self.world.tool_mass_and_com()  # the gripper beyond the sensor, from its description
         self.ft = WristFTSensor(self.world, rng=self.streams.ft, tool_mass=tool_mass, tool_com=tool_com)
         self.log = Log()

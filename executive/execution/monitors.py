@@ -9,8 +9,9 @@ What is measured, and how:
 * vessel tilt — the angle between the vessel's axis and world z;
 * liquid-surface tilt — the angle between the vessel's axis and the apparent gravity
   ``g − a`` (a: the vessel's acceleration, the backward difference of its CoM velocity,
-  low-pass filtered at ``acceleration_filter`` Hz: contact micro-impacts at 1 kHz are not
-  something a liquid follows). Equals ≈ tilt + atan(|a_lat| / (g + a_z)) for small tilts;
+  low-pass filtered at ``acceleration_filter`` Hz, by default the liquid's first slosh mode
+  (:func:`~executive.evaluation.vessel.slosh_frequency`): a surface does not follow faster
+  changes, such as the knock of a set-down or the micro-impacts of contacts at 1 kHz). Equals ≈ tilt + atan(|a_lat| / (g + a_z)) for small tilts;
 * glass force — the normal contact force on the vessel from everything except the pads;
 * grip force — the larger of the two pads' normal forces on the vessel;
 * unplanned contact — any contact of the robot (any link) or of the held vessel with anything
@@ -68,16 +69,19 @@ class SafetyMonitor:
         spec: the limits.
         world: the simulated cell.
         gravity: m/s².
+        slosh_hz: the held liquid's first slosh mode (Hz), the acceleration filter unless the task sets one.
     """
 
-    def __init__(self, spec: SafetySpec, world: World, gravity: float) -> None:
+    def __init__(self, spec: SafetySpec, world: World, gravity: float, *, slosh_hz: float) -> None:
         self.spec = spec
         self.world = world
         self.gravity = gravity
         self.spill = math.radians(spec.spill_tilt_deg)
         self.max_tilt = math.radians(spec.vessel_tilt_deg)
         dt = world.dt
-        self._alpha = 1.0 - math.exp(-2.0 * math.pi * spec.acceleration_filter * dt)
+        #: the acceleration low-pass (Hz): the task's, else the liquid's first slosh mode
+        self.filter_hz = spec.acceleration_filter if spec.acceleration_filter is not None else slosh_hz
+        self._alpha = 1.0 - math.exp(-2.0 * math.pi * self.filter_hz * dt)
         self._v_prev: tuple[float, float, float] | None = None
         self._a = [0.0, 0.0, 0.0]
         self._sat_cycles = 0

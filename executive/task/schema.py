@@ -65,8 +65,12 @@ def _leaf(node: dict[str, Any]) -> tuple[str, str]:
     if "anyOf" in node or "oneOf" in node:
         members = node.get("anyOf", node.get("oneOf"))
         scalar = next((m for m in members if m.get("type") in ("number", "integer")), None)
+        listed = next((m for m in members if m.get("type") == "array"), None)
         if scalar is not None:
-            return _bounds(scalar), "one value or six"
+            optional = any(m.get("type") == "null" for m in members)
+            n = len(listed.get('prefixItems', ())) if listed is not None else 0
+            return _bounds(scalar), (f"one value or {'six' if n == 6 else n}" if listed is not None
+                                     else "or unset" if optional else "")
     if node.get("type") == "array" and "prefixItems" in node:
         items = node["prefixItems"]
         ranges = list(dict.fromkeys(_bounds(i) for i in items))
@@ -110,8 +114,8 @@ def ranges_markdown() -> str:
         what, _, rest = desc.partition("; plausible range ")
         why = f"{what.rsplit(' (', 1)[0] if unit else what} — {rest.partition(': ')[2]}" if rest else desc
         default = node.get("default", "")
-        default = "" if isinstance(default, (dict, list)) and len(json.dumps(default)) > 40 else json.dumps(
-            default, ensure_ascii=False) if default != "" else ""
+        default = "" if isinstance(default, (dict, list)) and len(json.dumps(default)) > 40 else "unset" if (
+            default is None) else json.dumps(default, ensure_ascii=False) if default != "" else ""
         rows.append(f"| `{path}` | {default} | {rng}{' (' + shape + ')' if shape else ''} | {unit} | "
                     f"{why.replace('|', '/')} |")
 

@@ -125,9 +125,12 @@ class SafetySpec(Frozen):
                                           "half a turn is no longer tracking", lo_open=True)] = 0.05
     saturation_time: Annotated[float, span(0, 10, "s", "continuous torque saturation that aborts the step",
                                            "a saturated arm is out of control within seconds", lo_open=True)] = 0.25
-    acceleration_filter: Annotated[float, span(0, 500, "Hz", "low-pass on the vessel's acceleration",
-                                               "a liquid's slosh modes are 3–6 Hz; 500 Hz is 1 kHz's Nyquist",
-                                               lo_open=True)] = 10.0
+    acceleration_filter: Annotated[float | None, span(0, 500, "Hz", "low-pass on the vessel's acceleration before "
+                                                      "the liquid-surface tilt; unset: the vessel's first slosh "
+                                                      "mode (3–4 Hz for 200 mL in the default beaker)",
+                                                      "a free surface follows the apparent gravity no faster "
+                                                      "than its slosh mode; 500 Hz is 1 kHz's Nyquist",
+                                                      lo_open=True)] = None
     hold_after_abort: Annotated[float, span(0, 60, "s", "the arm holds position after an abort",
                                             "0 to a minute")] = 1.0
 

@@ -1,0 +1,68 @@
+"""The monitors' liquid: a free surface follows the apparent gravity only as fast as its first slosh mode.
+
+The monitor is driven here by a scripted vessel velocity (a stand-in world with the reads it
+makes), so the filter's physics is checked without a simulator.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from executive.evaluation.vessel import slosh_frequency
+from executive.execution.monitors import SafetyMonitor
+from executive.task.spec import SafetySpec
+
+
+class _ScriptedVessel:
+    """What SafetyMonitor reads from a world: an upright vessel whose velocity the test sets each cycle."""
+
+    dt = 1e-3
+
+    def __init__(self) -> None:
+        self.time, self.v = 0.0, (0.0, 0.0, 0.0)
+
+    def ids(self, body: str, link: str | None = None) -> int:
+        return {"robot": 1, "vessel": 2}[body] if link is None else 10 + len(link)
+
+    def axis_and_velocity(self, name: str):
+        return (0.0, 0.0, 1.0), self.v
+
+    def touching_ids(self):
+        return []
+
+
+def _peak_liquid_tilt_deg(velocity_of_t, seconds: float, **monitor_kw) -> float:
+    world = _ScriptedVessel()
+    mon = SafetyMonitor(SafetySpec(**monitor_kw.pop("spec", {})), world, 9.81, **monitor_kw)
+    mon.expect((), holding=True)
+    peak = 0.0
+    for k in range(int(seconds / world.dt)):
+        world.time = k * world.dt
+        world.v = (velocity_of_t(world.time), 0.0, 0.0)
+        peak = max(peak, math.degrees(mon.sample().liquid_tilt))
+    return peak
+
+
+def test_the_first_slosh_mode_matches_the_deep_and_shallow_water_limits():
+    """Deep: ω² = g·ξ/R (R = 0.5 m → 0.957 Hz); shallow: ω = (ξ/R)·√(g·h), a wave at √(g·h) across the bore."""
+    assert slosh_frequency(0.5, 10.0) == pytest.approx(math.sqrt(9.81 * 1.8412 / 0.5) / (2 * math.pi), rel=1e-9)
+    assert slosh_frequency(0.5, 1e-4) == pytest.approx(1.8412 / 0.5 * math.sqrt(9.81 * 1e-4) / (2 * math.pi), rel=1e-3)
+    assert 3.5 < slosh_frequency(0.035 - 0.0018, 0.058) < 3.9  # 200 mL in the default beaker
+    assert slosh_frequency(0.033, 0.0) == 0.0  # nothing to slosh
+
+
+def test_a_sustained_acceleration_tilts_the_surface_to_the_quasi_static_angle():
+    """2 m/s² held for 2 s: the surface settles at atan(2 / 9.81) = 11.5°, whatever the filter."""
+    peak = _peak_liquid_tilt_deg(lambda t: 2.0 * t, 2.0, slosh_hz=3.7)
+    assert peak == pytest.approx(math.degrees(math.atan2(2.0, 9.81)), abs=0.05)
+
+
+def test_a_millisecond_knock_barely_tilts_the_surface_at_the_slosh_mode_but_did_at_10_hz():
+    """A 0.05 m/s lateral velocity step in 2 ms (a release's knock): at the 3.7 Hz mode about
+    atan(Δv·2π·f / g) ≈ 6.7°, well under a 15° spill limit; the old fixed 10 Hz read 17–18°."""
+    knock = lambda t: 0.05 * min(1.0, max(0.0, (t - 0.1) / 0.002))  # noqa: E731
+    slosh = _peak_liquid_tilt_deg(knock, 0.5, slosh_hz=3.7)
+    fixed = _peak_liquid_tilt_deg(knock, 0.5, slosh_hz=3.7, spec={"acceleration_filter": 10.0})
+    assert 6.0 < slosh < 7.5 and 16.0 < fixed < 19.0, (slosh, fixed)
