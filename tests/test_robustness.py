@@ -37,6 +37,9 @@ def test_a_known_box_across_the_carry_is_planned_around_keeping_the_vessel_uprig
         m = result.step(name).metrics
         assert math.degrees(m["vessel_peak_tilt_rad"]) < task.safety.vessel_tilt_deg
         assert math.degrees(m["vessel_peak_liquid_tilt_rad"]) < task.safety.spill_tilt_deg
+    # the 8 s planned carry is the longest the vessel spends in the fingers: a friction grip keeps its
+    # attitude (a pivot of degrees is the contact solver's creep, sim.solver_residual, and rocks it on release)
+    assert math.degrees(result.step("return_vessel").metrics["vessel_peak_tilt_rad"]) < 1.0
     carried = [u for s in result.steps for u in s.substates if u.name.startswith("carry_to")]
     assert all("RRT*" in u.detail or "upright" in u.detail for u in carried), [u.detail for u in carried]
 

@@ -244,8 +244,9 @@ class SimSpec(Frozen):
                                                                         "10–1000: below 10 contacts go soft")] = 100
     solver_residual: Annotated[float, span(1e-9, 1e-3, "m/s", "the contact solver stops once its velocity "
                                            "residual is below this",
-                                           "Bullet's 1e-7 never converges on a gripped handle (100 iterations every "
-                                           "step); 1e-4 m/s is 0.1 mm/s, below any motion that matters here")] = 1e-4
+                                           "1e-4 m/s lets the pads' friction creep (the held vessel pivots ≈ 2° in "
+                                           "the fingers over a 15 s carry); 1e-6 holds it within 0.1° for ≈ 5 % "
+                                           "more physics time; Bullet's 1e-7 buys nothing more")] = 1e-6
     sleeping: bool = Field(True, description="let resting free bodies sleep (speeds up the step)")
 
 
