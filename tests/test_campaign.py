@@ -308,12 +308,12 @@ MBSMC_WILSON_FLOOR = 0.55
 def test_mbsmc_keeps_its_success_rate_on_the_lab_variation_and_beats_pid(tmp_path: Path):
     """The regression floor: 12 paired episodes of the whole loop, MBSMC and PID (nominal gains), two workers.
 
-    Measured with the code of the campaigns issue: MBSMC 11/12 (episode 1, with a 2-cycle delay,
-    struck the holder's rim: holder_collision), Wilson 95 % lower bound 0.646; PID 2/12 — the four
-    2-cycle-delay sessions go unstable within 0.1 s (tracking_error), the others spill or
-    overload the glass while carrying or lowering the vessel. The floor, 0.55, is what 10/12
-    gives (0.552): one more failure after a harmless change passes, two fail CI. MBSMC > PID:
-    Boschloo one-sided p = 1.4e-4 at n = 12, so the exact test's p < 0.05 is asserted.
+    Measured on this code (the first 12 scenes of the README's 100-episode campaign): MBSMC 12/12,
+    Wilson 95 % lower bound 0.758; PID 4/12 — the four 2-cycle-delay sessions go unstable within
+    0.1 s (tracking_error), four others overload the glass or strike the rim while lowering the
+    vessel. The floor, 0.55, is what 10/12 gives (0.552): one or two failures after a harmless
+    change pass, three fail CI. MBSMC > PID: Boschloo one-sided p = 2.0e-4 at n = 12, so the
+    exact test's p < 0.05 is asserted.
     """
     result = run_campaign(CampaignPlan(load_task(LAB), 12, ("mbsmc", "pid")), tmp_path, workers=2, plots=False)
     s = result.summary["controllers"]
