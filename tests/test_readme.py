@@ -1,8 +1,8 @@
 """The README tells the truth: its example is a real run, its layout is the tree, its reasons are the enum's.
 
 The example table is re-run here (PID at the default seed: its place_in_holder fails, so the
-run stops at about 35 simulated seconds); the wall-clock figures of its last line are not
-compared.
+run stops at about 35 simulated seconds); its wall-clock figures (the planning column and the
+last line's tail) are not compared.
 """
 
 from __future__ import annotations
@@ -39,6 +39,11 @@ def _layout_rows() -> dict[str, set[str]]:
     return rows
 
 
+def _no_clock(line: str) -> str:
+    """A table row with its planning column (wall-clock seconds, after the simulated duration) masked."""
+    return re.sub(r"(\d+\.\d s\s+)\d+\.\d\d s", r"\1-.-- s", line)
+
+
 @pytest.mark.slow
 def test_the_readme_example_is_what_the_cli_prints_now(capsys):
     """Regenerate the block from this test's output when a change moves a number (issue: examples must not go stale)."""
@@ -46,7 +51,7 @@ def test_the_readme_example_is_what_the_cli_prints_now(capsys):
     out = capsys.readouterr().out.strip("\n").splitlines()
     expected = _example_block()
     assert code == 1  # PID fails a step at this seed (the README says so)
-    assert out[:-1] == expected[:-1]
+    assert [_no_clock(x) for x in out[:-1]] == [_no_clock(x) for x in expected[:-1]]
     deterministic = out[-1].split(" in ")[0]  # "FAILED · pid · seed 7 · simulated 35.4 s"; then wall-clock figures
     assert expected[-1].startswith(deterministic + " in ")
 
