@@ -245,7 +245,7 @@ class SimSpec(Frozen):
     solver_residual: Annotated[float, span(1e-9, 1e-3, "m/s", "the contact solver stops once its velocity "
                                            "residual is below this",
                                            "1e-4 m/s lets the pads' friction creep (the held vessel pivots ≈ 2° in "
-                                           "the fingers over a 15 s carry); 1e-6 holds it within 0.1° for ≈ 5 % "
+                                           "the fingers over a 15 s carry); 1e-6 holds it within 0.1° for ≈ 8 % "
                                            "more physics time; Bullet's 1e-7 buys nothing more")] = 1e-6
     sleeping: bool = Field(True, description="let resting free bodies sleep (speeds up the step)")
 
