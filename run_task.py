@@ -283,11 +283,12 @@ def main(argv: list[str] | None = None, *, sigint_after: Any = None) -> int:
             return campaign_main(task, args)
         finally:
             signal.signal(signal.SIGINT, previous if sigint_after is None else sigint_after)
-    if args.gains != "nominal":
-        task = _with_gains(task, args.controller or task.controller.name, args.gains)
     with Interrupts(after=sigint_after) as interrupts:
         if args.controller == "all":
-            return compare_main(task, report_dir=args.report, quiet=args.quiet, interrupts=interrupts)
+            return compare_main(task, report_dir=args.report, quiet=args.quiet, interrupts=interrupts,
+                                gains=args.gains)
+        if args.gains != "nominal":
+            task = _with_gains(task, args.controller or task.controller.name, args.gains)
         if args.controller is not None:
             task = task.with_controller(args.controller)
         return run_main(task, args, interrupts)
@@ -366,7 +367,8 @@ def _write(result: Any, directory: Path) -> Path | None:
         return None
 
 
-def compare_main(task: Any, *, report_dir: Path, quiet: bool, interrupts: Interrupts | None = None) -> int:
+def compare_main(task: Any, *, report_dir: Path, quiet: bool, interrupts: Interrupts | None = None,
+                 gains: str = "nominal") -> int:
     """``--controller all``: compare the three controllers and print the summary.
 
     Returns the exit code: 0 when every run completed (whatever their outcomes), 1 when one
@@ -376,9 +378,9 @@ def compare_main(task: Any, *, report_dir: Path, quiet: bool, interrupts: Interr
 
     log = None if quiet else (lambda line: sys.stderr.write(line + "\n"))
     if not quiet:
-        sys.stderr.write(f"task {task.source} · controllers mbsmc, nmbsmc, pid · seed {task.seed}\n")
+        sys.stderr.write(f"task {task.source} · controllers mbsmc, nmbsmc, pid · {gains} gains · seed {task.seed}\n")
     try:
-        cmp = compare_mode.compare(task, report_dir=report_dir, log=log,
+        cmp = compare_mode.compare(task, report_dir=report_dir, log=log, gains=gains,
                                    progress=None if interrupts is None else interrupts.watch(None))
     except KeyboardInterrupt:  # before the first run's machine started
         sys.stderr.write("run_task.py: interrupted before the first step\n")

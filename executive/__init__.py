@@ -124,17 +124,19 @@ def run(task: "TaskSpec", *, controller: str | None = None, seed: int | None = N
 
 def compare(task: "TaskSpec", *, controllers: Sequence[str] | None = None, seed: int | None = None,
             report_dir: str | Path | None = None, keyframes: bool = True,
-            log: Callable[[str], None] | None = None) -> "Comparison":
+            log: Callable[[str], None] | None = None, gains: str = "nominal") -> "Comparison":
     """Run several controllers on the same task, seed and disturbances, and compare them.
 
     With ``report_dir`` it writes ``comparison.md``/``.csv``, plots, keyframes and each run's
     ``report.json`` there. The result's ``outcomes()`` and ``headline()`` are markdown tables.
-    ``controllers`` defaults to every registered one.
+    ``controllers`` defaults to every registered one; ``gains`` is the gain set each law runs
+    with (``nominal`` or ``robust``, as in :func:`campaign`).
     """
     from executive.execution.compare import compare as _compare
     from executive.task.control import CONTROLLER_NAMES
 
-    return _compare(task, controllers=CONTROLLER_NAMES if controllers is None else controllers, seed=seed, report_dir=report_dir, keyframes=keyframes, log=log)
+    return _compare(task, controllers=CONTROLLER_NAMES if controllers is None else controllers, seed=seed, report_dir=report_dir, keyframes=keyframes, log=log,
+                    gains=gains)
 
 
 def campaign(task: "TaskSpec", *, episodes: int, report_dir: str | Path, controllers: Sequence[str] | None = None,

@@ -77,6 +77,21 @@ def test_gains_robust_runs_the_robust_set(monkeypatch, capsys):
     assert seen[0].name == "pid" and seen[0].gains == ROBUST_GAINS["pid"]
 
 
+def test_compare_mode_with_robust_gains_runs_every_law_with_its_robust_set(monkeypatch, tmp_path, capsys):
+    """`--controller all --gains robust` (it raised KeyError: 'all' before): each law gets its own robust set."""
+    from executive.errors import ExecutiveError
+
+    seen = []
+
+    def fake_run(task, *, controller=None, **kw):
+        seen.append(task.with_controller(controller).controller)
+        raise ExecutiveError("not run here")  # a fault ends only this run: the next law still runs
+
+    monkeypatch.setattr("executive.execution.compare.run_task", fake_run)
+    run_task.main(["--controller", "all", "--gains", "robust", "--quiet", "--report", str(tmp_path / "cmp")])
+    assert {(c.name, c.gains == ROBUST_GAINS[c.name]) for c in seen} == {(n, True) for n in ROBUST_GAINS}
+
+
 def test_on_a_two_cycle_delay_plant_the_robust_nmbsmc_tracks_where_the_nominal_one_aborts():
     """The tuning's own check: the 3 s reference on a drawn 2 ms-delay plant; the nominal set passes 0.05 rad."""
     task = load_task(LAB)

@@ -33,6 +33,7 @@ from executive.execution.report import write_report
 from executive.execution.result import RunResult, not_run
 from executive.execution.runner import run_task
 from executive.task.control import CONTROLLER_NAMES
+from executive.task.robust_gains import GAIN_SETS, controller_for
 from executive.task.spec import TaskSpec
 
 __all__ = ["Comparison", "compare"]
@@ -95,7 +96,7 @@ def _progress(name: str, log: Callable[[str], None] | None,
 def compare(task: TaskSpec, *, controllers: Sequence[str] = CONTROLLER_NAMES, seed: int | None = None,
             report_dir: str | Path | None = None, keyframes: bool = True,
             log: Callable[[str], None] | None = None, progress: Callable[[str, Event], None] | None = None,
-            ) -> Comparison:
+            gains: str = "nominal") -> Comparison:
     """Run ``controllers`` one after the other on ``task`` (same seed, same cell) and write the comparison.
 
     Args:
@@ -104,10 +105,13 @@ def compare(task: TaskSpec, *, controllers: Sequence[str] = CONTROLLER_NAMES, se
         keyframes: render each step's end state (``<controller>/keyframes/<step>.png``).
         log: receives one progress line per state entry / step exit; ``None`` for silence.
         progress: also called with every (path, event) of every run (the CLI's Ctrl-C guard).
+        gains: the gain set every law runs with (:data:`~executive.task.robust_gains.GAIN_SETS`).
 
     A file that cannot be written (``OSError``: disk full, directory gone) is recorded in
     :attr:`Comparison.write_errors`; the runs go on and are returned.
     """
+    if gains not in GAIN_SETS:
+        raise ValueError(f"gains: expected one of {', '.join(GAIN_SETS)}, got {gains!r}")
     wall0 = time.perf_counter()
     if seed is not None:
         task = task.with_seed(seed)
@@ -115,6 +119,8 @@ def compare(task: TaskSpec, *, controllers: Sequence[str] = CONTROLLER_NAMES, se
     cmp = Comparison()
     keyframe_paths: list[Path] = []
     for name in controllers:
+        if gains != "nominal":  # this law's section of the chosen set; the task then names the law
+            task = task.updated({"controller": controller_for(task, name, gains).model_dump(mode="json")})
         recorder = KeyframeRecorder(out / name / "keyframes") if keyframes and out is not None else None
         t0 = time.perf_counter()
         try:
