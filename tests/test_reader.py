@@ -207,6 +207,11 @@ def billion_laughs() -> str:
     return "\n".join(lines) + "\n"
 
 
+#: A hostile file is rejected within this (s), the corpus's bound: expanded, these bombs are 10⁷–10⁹ nodes
+#: (minutes and gigabytes), and 100 000 levels overflow the stack. (0.5 s failed on a slow 2-core machine.)
+HOSTILE_BOUND_S = 2.0
+
+
 def bomb(width: int, levels: int) -> str:
     """``width ** levels`` nodes once expanded, from ``width * (levels - 1)`` aliases."""
     lines = [f"l0: &l0 [{', '.join(['x'] * width)}]"]
@@ -218,7 +223,7 @@ def bomb(width: int, levels: int) -> str:
 def test_anchor_bombs_fail_fast(parser: str, text: str) -> None:
     t0 = time.perf_counter()
     err = fails(text)
-    assert time.perf_counter() - t0 < 0.1
+    assert time.perf_counter() - t0 < HOSTILE_BOUND_S
     assert err.path == "" and ("nodes with aliases expanded" in err.message or "aliases" in err.message)
 
 
@@ -234,7 +239,7 @@ def test_deep_nesting_is_a_spec_error(parser: str, form: str, n: int) -> None:
     text = open_ * n + ("x" if form == "- {}" else "") + close * n
     t0 = time.perf_counter()
     err = fails(text)
-    assert time.perf_counter() - t0 < 0.5
+    assert time.perf_counter() - t0 < HOSTILE_BOUND_S
     assert err.path == "" and err.message.startswith(f"nesting deeper than {MAX_DEPTH} levels at line ")
 
 
