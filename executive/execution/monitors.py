@@ -27,7 +27,7 @@ What is measured, and how:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -46,9 +46,12 @@ UNPLANNED_CONTACT_FORCE = 2.0
 Expected = tuple[tuple[str, str], ...]  #: (robot link or "held" prefix, "body.link" prefix) pairs
 
 
-@dataclass(frozen=True, slots=True)
-class Sample:
-    """The vessel's state in one cycle (SI units)."""
+class Sample(NamedTuple):
+    """The vessel's state in one cycle (SI units).
+
+    A named tuple, not a frozen dataclass: one is built every control cycle, and a frozen
+    dataclass's ``__init__`` (one ``object.__setattr__`` per field) costs 2.9 µs against 0.8 µs.
+    """
 
     t: float
     tilt: float  #: rad
