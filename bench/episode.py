@@ -7,8 +7,9 @@ one run it gives the whole cycle, the bare physics step of the same scene states
 difference, the per-cycle overhead. Run 2 (skipped with ``--no-split``) also times each part
 of the cycle — state read, encoders, control law, monitors and step checks, plant, logging —
 with wrappers that add about a microsecond each, so its parts are for where-does-it-go only.
-Peak RSS is the process's own after run 1 (imports included). Prints the step table's
-essentials, then a final JSON line.
+Peak RSS is the process's own after run 1 (imports included). The floor (:func:`_floor`) is what
+the calls a cycle cannot do without cost in a bare loop with no code of ours; what the
+overhead has above it is the Python around those calls. Prints the step table's essentials, then a final JSON line.
 """
 
 from __future__ import annotations
@@ -86,6 +87,50 @@ def _run(task, controller: str, split: bool):
     return r, wall, clock.total
 
 
+def _floor(task, cycles: int = 5000) -> dict[str, float]:
+    """The least a Python cycle can cost above its physics step: the calls alone, with no code of ours.
+
+    A bare loop on the task's start state makes each call a cycle needs, as a one-liner, and
+    steps: the arm-state read, one inverse dynamics (Pinocchio's ``rnea``: gravity
+    compensation, MBSMC's whole model), the torque write, the sash counterweight, the vessel's
+    pose and velocity, the contact list. Timed around the step, as run 1 is; best of 3 loops.
+    Between two physics steps the caches are cold, so each call costs more here than alone in
+    a tight loop; this is the floor the episode's overhead is compared with.
+    """
+    import numpy as np
+    import pinocchio as pin
+
+    from executive.execution.episode import Episode
+
+    pb, clock = world_module.pb, time.perf_counter
+    ep = Episode(task)
+    w = ep.world
+    cid, robot, arm, vessel, station, sash = w._c, w.robot, w.arm, w.vessel, w.station, w._sash
+    counterweight, origin = w._counterweight_vec, (0.0, 0.0, 0.0)
+    model, data, zero = ep.arm.model, ep.arm.model.createData(), np.zeros(6)
+    best = None
+    for _ in range(3):
+        t_step = 0.0
+        t0 = clock()
+        for _ in range(cycles):
+            q = np.array([s[0] for s in pb.getJointStates(robot, arm, physicsClientId=cid)])
+            tau = pin.rnea(model, data, q, zero, zero)
+            pb.setJointMotorControlArray(robot, arm, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=cid)
+            pb.applyExternalForce(station, sash, counterweight, origin, pb.LINK_FRAME, physicsClientId=cid)
+            pb.getBasePositionAndOrientation(vessel, physicsClientId=cid)
+            pb.getBaseVelocity(vessel, physicsClientId=cid)
+            pb.getContactPoints(physicsClientId=cid)
+            t1 = clock()
+            pb.stepSimulation(physicsClientId=cid)
+            t_step += clock() - t1
+        wall = clock() - t0
+        run = {"us_floor_per_cycle": (wall - t_step) / cycles * 1e6, "us_floor_physics_per_cycle": t_step / cycles * 1e6}
+        if best is None or run["us_floor_per_cycle"] < best["us_floor_per_cycle"]:
+            best = run
+    ep.close()
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", type=Path, default=TASK)
@@ -106,6 +151,9 @@ def main() -> None:
            "us_overhead_per_cycle": round(us_cycle - us_physics, 1), "peak_rss_mb": round(peak_rss_mb, 1)}
     print(f"whole cycle {us_cycle:.1f} µs = physics {us_physics:.1f} µs + overhead {us_cycle - us_physics:.1f} µs; "
           f"planning {r.plan_time_s:.2f} s; RTF {out['rtf']:.2f}; peak RSS {peak_rss_mb:.0f} MB")
+    out.update({k: round(v, 1) for k, v in _floor(task).items()})
+    print(f"floor: the calls alone in a bare loop on the start state cost {out['us_floor_per_cycle']:.1f} µs a cycle "
+          f"above its {out['us_floor_physics_per_cycle']:.1f} µs step")
     if not args.no_split:
         r2, wall2, t2 = _run(task, args.controller, split=True)
         n = round(r2.sim_time_s / task.sim.time_step)
