@@ -2,7 +2,9 @@
 
 The example table is re-run here (PID at the default seed: its place_in_holder fails, so the
 run stops at about 35 simulated seconds); its wall-clock figures (the planning column and the
-last line's tail) are not compared.
+last line's tail) are not compared, and its other figures agree to 1 %: Bullet's and Eigen's
+vectorised kernels take different paths on different CPUs, so a contact-force peak moves in
+its last digits between machines (42.95 N on one, 43.09 N on another, same code and seed).
 """
 
 from __future__ import annotations
@@ -44,6 +46,25 @@ def _no_clock(line: str) -> str:
     return re.sub(r"(\d+\.\d s\s+)\d+\.\d\d s", r"\1-.-- s", line)
 
 
+_NUMBER = re.compile(r"\d+\.\d+|\d+")
+
+
+def _same_within(line: str, expected: str, rel: float = 0.01) -> bool:
+    """The same words, and every number within ``rel`` of the README's (on the clock-masked rows)."""
+    a, b = _no_clock(line), _no_clock(expected)
+    if _NUMBER.sub("#", a) != _NUMBER.sub("#", b):
+        return False
+    return all(abs(float(x) - float(y)) <= rel * max(abs(float(y)), 1.0)
+               for x, y in zip(_NUMBER.findall(a), _NUMBER.findall(b), strict=True))
+
+
+def test_the_example_comparison_tells_a_moved_figure_from_a_rounding():
+    row = "place_in_holder  FAILED  glass_overload  5.8 s     0.07 s    contact force on the glass 42.95 N > 40.0 N"
+    assert _same_within(row.replace("42.95", "43.09").replace("0.07 s", "0.31 s"), row)  # another CPU, another clock
+    assert not _same_within(row.replace("42.95", "44.50"), row)  # a figure that moved is a stale example
+    assert not _same_within(row.replace("glass_overload", "collision"), row)
+
+
 @pytest.mark.slow
 def test_the_readme_example_is_what_the_cli_prints_now(capsys):
     """Regenerate the block from this test's output when a change moves a number (issue: examples must not go stale)."""
@@ -51,7 +72,9 @@ def test_the_readme_example_is_what_the_cli_prints_now(capsys):
     out = capsys.readouterr().out.strip("\n").splitlines()
     expected = _example_block()
     assert code == 1  # PID fails a step at this seed (the README says so)
-    assert [_no_clock(x) for x in out[:-1]] == [_no_clock(x) for x in expected[:-1]]
+    assert len(out) == len(expected)
+    for line, want in zip(out[:-1], expected[:-1], strict=True):
+        assert _same_within(line, want), f"README example row is stale:\n  now    {line}\n  README {want}"
     deterministic = out[-1].split(" in ")[0]  # "FAILED · pid · seed 7 · simulated 35.4 s"; then wall-clock figures
     assert expected[-1].startswith(deterministic + " in ")
 
