@@ -7,9 +7,10 @@ one run it gives the whole cycle, the bare physics step of the same scene states
 difference, the per-cycle overhead. Run 2 (skipped with ``--no-split``) also times each part
 of the cycle — state read, encoders, control law, monitors and step checks, plant, logging —
 with wrappers that add about a microsecond each, so its parts are for where-does-it-go only.
-Peak RSS is the process's own after run 1 (imports included). The floor (:func:`_floor`) is what
-the calls a cycle cannot do without cost in a bare loop with no code of ours; what the
-overhead has above it is the Python around those calls. Prints the step table's essentials, then a final JSON line.
+Peak RSS is the process's own after run 1 (imports included). The floor (:func:`_floor`) is
+what the calls a cycle cannot do without cost in a bare loop (nothing of ours but two
+conversions); what the overhead has above it is the Python around those calls. Prints the
+step table's essentials, then a final JSON line.
 """
 
 from __future__ import annotations
@@ -88,7 +89,7 @@ def _run(task, controller: str, split: bool):
 
 
 def _floor(task, cycles: int = 5000) -> dict[str, float]:
-    """The least a Python cycle can cost above its physics step: the calls alone, with no code of ours.
+    """The least a Python cycle can cost above its physics step: the calls alone, and the two conversions they need.
 
     A bare loop on the task's start state makes each call a cycle needs, as a one-liner, and
     steps: the arm-state read, one inverse dynamics (Pinocchio's ``rnea``: gravity
