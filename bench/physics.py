@@ -63,23 +63,25 @@ class _Probe:
         return self.step(*args, **kwargs)
 
     def _variants(self, cid: int):
+        """name → setup(on): one solver change against the task's settings (``on``), then undone."""
         pb, sim = self.pb, self.task.sim
-        gear = pb.getConstraintUniqueId(0, physicsClientId=cid)
+        gear = pb.getConstraintUniqueId(0, physicsClientId=cid)  # the world's one constraint: the finger gear
+        gear_force = pb.getConstraintInfo(gear, physicsClientId=cid)[10]  # its maxAppliedForce, as the world set it
+        task = {"numSolverIterations": sim.solver_iterations, "solverResidualThreshold": sim.solver_residual,
+                "enableConeFriction": 1}
 
-        def engine(**kw):
-            return lambda on: pb.setPhysicsEngineParameter(
-                **(kw if on else {k: {"numSolverIterations": sim.solver_iterations,
-                                       "solverResidualThreshold": sim.solver_residual,
-                                       "enableConeFriction": 1}[k] for k in kw}), physicsClientId=cid)
+        def engine(key: str, value):
+            return lambda on: pb.setPhysicsEngineParameter(**{key: value if on else task[key]}, physicsClientId=cid)
 
         return {
             "default": lambda on: None,
-            "iterations_50": engine(numSolverIterations=50),
-            "iterations_20": engine(numSolverIterations=20),
-            "residual_1e-5": engine(solverResidualThreshold=1e-5),
-            "residual_1e-4": engine(solverResidualThreshold=1e-4),
-            "pyramid_friction": engine(enableConeFriction=0),
-            "no_finger_gear": lambda on: pb.changeConstraint(gear, maxForce=0.0 if on else 1000.0, physicsClientId=cid),
+            "iterations_50": engine("numSolverIterations", 50),
+            "iterations_20": engine("numSolverIterations", 20),
+            "residual_1e-5": engine("solverResidualThreshold", 1e-5),
+            "residual_1e-4": engine("solverResidualThreshold", 1e-4),
+            "pyramid_friction": engine("enableConeFriction", 0),
+            "no_finger_gear": lambda on: pb.changeConstraint(gear, maxForce=0.0 if on else gear_force,
+                                                             physicsClientId=cid),
         }
 
     def _time(self, cid: int) -> dict:
