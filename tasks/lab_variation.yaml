@@ -56,6 +56,14 @@ plant:                      # how the simulated robot differs from the controlle
   encoder_noise: 1.0e-5     # rad
   delay_cycles: 1           # command reaches the joints one 1 ms cycle late
 
+placement:                  # how the held vessel is set down (executive/execution/placement.py)
+  strategy: guarded         # the paper's `position` lowers to 0.5 mm above where the robot believes the
+                            # socket floor is; the camera's look at the vessel in the fingers is good to
+                            # 0.5 mm (1 σ), so about one set-down in six meets the floor while the line still
+                            # moves, and some strike it (42.7 and 49.6 N on the glass in 2 of 100 scenes). A lab
+                            # sets glass down as a force task: slow near the support, stopped by the wrist
+                            # F/T sensor when the support takes the vessel's weight, never pushed through a rim
+
 safety:
   vessel_tilt_deg: 10.0
   glass_force: 40.0         # N on the glass from anything but the fingers
