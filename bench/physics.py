@@ -14,7 +14,14 @@ one frozen state removes the run-to-run noise that per-step medians of whole epi
 the same state). A variant's cost figure says nothing of its accuracy: see the note of the
 issue for the force and slip each one gives up.
 
-Prints a table, then a final JSON line: per phase, the contact count and µs per step by variant.
+Each variant also runs ``--steps`` untimed steps from the same state with Bullet's solver
+analytics on (``reportSolverAnalytics``: per island, the iterations used and the residual
+left): ``iterations`` is their median (the largest island's), ``converged`` the share of steps
+whose every island reached the residual threshold before the iteration cap. A solve that
+stops at its cap returns forces that are not converged, so this is an accuracy figure too.
+
+Prints a table, then a final JSON line: per phase, the contact count and, per variant,
+``us_per_step``, ``iterations`` and ``converged``.
 """
 
 from __future__ import annotations
@@ -75,6 +82,7 @@ class _Probe:
 
         return {
             "default": lambda on: None,
+            "iterations_300": engine("numSolverIterations", 300),  # how many a converged solve needs
             "iterations_50": engine("numSolverIterations", 50),
             "iterations_20": engine("numSolverIterations", 20),
             "residual_1e-5": engine("solverResidualThreshold", 1e-5),
@@ -83,6 +91,22 @@ class _Probe:
             "no_finger_gear": lambda on: pb.changeConstraint(gear, maxForce=0.0 if on else gear_force,
                                                              physicsClientId=cid),
         }
+
+    def _solves(self, cid: int, state: int, setup, residual: float) -> tuple[int, float]:
+        """(median iterations, share converged) of ``steps`` steps from ``state`` under ``setup``, untimed."""
+        pb, args, kwargs = self.pb, *self._torque
+        pb.restoreState(state, physicsClientId=cid)
+        setup(True)
+        pb.setPhysicsEngineParameter(reportSolverAnalytics=1, physicsClientId=cid)
+        iterations, converged = [], 0
+        for _ in range(self.steps):
+            self._set_array(*args, **kwargs)
+            islands = self.step(physicsClientId=cid) or ()
+            iterations.append(max((i["numIterationsUsed"] for i in islands), default=0))
+            converged += all(i["remainingResidual"] <= residual for i in islands)
+        pb.setPhysicsEngineParameter(reportSolverAnalytics=0, physicsClientId=cid)
+        setup(False)
+        return int(statistics.median(iterations)), converged / self.steps
 
     def _time(self, cid: int) -> dict:
         pb, clock = self.pb, time.perf_counter
@@ -103,10 +127,18 @@ class _Probe:
                 setup(False)
                 med = statistics.median(t) * 1e6
                 best[name] = min(best.get(name, med), med)
+        solves = {name: self._solves(cid, state, setup, self._residual(name)) for name, setup in variants.items()}
         pb.restoreState(state, physicsClientId=cid)
         contacts = len(pb.getContactPoints(physicsClientId=cid))
         pb.removeState(state, physicsClientId=cid)
-        return {"contacts": contacts, **{k: round(v, 1) for k, v in best.items()}}
+        return {"contacts": contacts, **{k: {"us_per_step": round(v, 1), "iterations": solves[k][0],
+                                             "converged": round(solves[k][1], 2)} for k, v in best.items()}}
+
+    def _residual(self, variant: str) -> float:
+        """The residual threshold the solver runs to under ``variant``: its own, else the task's."""
+        if variant.startswith("residual_"):
+            return float(variant.removeprefix("residual_"))
+        return self.task.sim.solver_residual
 
 
 def main() -> None:
@@ -130,11 +162,14 @@ def main() -> None:
     finally:
         pb.stepSimulation, pb.setJointMotorControlArray = saved
     names = list(next(iter(probe.results.values())).keys())[1:] if probe.results else []
-    print(f"{'phase':18s} {'contacts':>8s} " + " ".join(f"{n:>16s}" for n in names))
+    print("µs per step, median solver iterations and share of steps converged, by variant")
+    print(f"{'phase':18s} {'contacts':>8s} " + " ".join(f"{n:>22s}" for n in names))
     for phase, res in probe.results.items():
-        print(f"{phase:18s} {res['contacts']:8d} " + " ".join(f"{res[n]:13.1f} µs" for n in names))
+        cells = (f"{res[n]['us_per_step']:7.1f} µs {res[n]['iterations']:3d} it {res[n]['converged']:4.0%}"
+                 for n in names)
+        print(f"{phase:18s} {res['contacts']:8d} " + " ".join(f"{c:>22s}" for c in cells))
     print(json.dumps({"controller": r.controller, "success": r.success, "steps": args.steps, "reps": args.reps,
-                      "us_per_step": probe.results}))
+                      "phases": probe.results}))
 
 
 if __name__ == "__main__":

@@ -380,13 +380,13 @@ MBSMC_WILSON_FLOOR = 0.55
 def test_mbsmc_keeps_its_success_rate_on_the_lab_variation_and_beats_pid(tmp_path: Path):
     """The regression floor: 12 paired episodes of the whole loop, MBSMC and PID (nominal gains), two workers.
 
-    Measured on this code (the first 12 scenes of the README's 100-episode campaign): MBSMC 12/12,
-    Wilson 95 % lower bound 0.758; PID 4/12 — the four 2-cycle-delay sessions go unstable within
-    0.1 s (tracking_error), four others overload the glass or strike the rim while lowering the
-    vessel. The floor, 0.55, is what 10/12 gives (0.552): one or two failures after a harmless
-    change pass, three fail CI. MBSMC > PID: Boschloo one-sided p = 2.0e-4 at n = 12, Holm over
-    the two declared directions 4.0e-4, so the summary's verdict (supported: Holm p ≤ 0.05) is
-    asserted.
+    Measured on this code (the first 12 scenes of the README's 100-episode campaign, guarded set-down): MBSMC
+    12/12, Wilson 95 % lower bound 0.758; PID 3/12 — the four 2-cycle-delay sessions go unstable at the first
+    look pose within 0.2 s (`not_localised` after `tracking_error`), four others chatter at the holder's look
+    poses until the wrist F/T stop reads a 7–22 N contact, and one guarded descent stops on the rim. The floor,
+    0.55, is what 10/12 gives (0.552): one or two failures after a harmless change pass, three fail CI.
+    MBSMC > PID: Boschloo one-sided p = 4.4e-5 at n = 12, Holm 8.8e-5, so the summary's verdict (supported:
+    Holm p ≤ 0.05) is asserted.
     """
     result = run_campaign(CampaignPlan(load_task(LAB), 12, ("mbsmc", "pid")), tmp_path, workers=2, plots=False)
     s = result.summary["controllers"]
