@@ -65,9 +65,51 @@ class _StuckFingers:
 def test_a_release_that_fails_keeps_the_vessel_in_hand():
     """If the fingers did not open, the vessel is still held: the monitors, the planner and the model keep it."""
     ep = _StuckFingers()
-    out = vessel_steps.release_vessel(ep)  # type: ignore[arg-type]
+    out = vessel_steps.release_vessel(vessel_steps.IN_HOLDER)(ep)  # type: ignore[arg-type]
     assert out.reason is Reason.TIMEOUT
     assert ep.vessel_in_hand is True and ep.arm.payload == "vessel"
+
+
+class _OpeningFingers(_StuckFingers):
+    """An episode whose fingers open: it records what the release told the contact judge to expect."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.expected = ()
+
+    def contacts_now(self, holding: bool):
+        return ()  # the vessel hangs in the fingers just above its support, touching nothing else
+
+    def gripper(self, opening: float, *, expect) -> Outcome:
+        self.expected = tuple(expect)
+        return Outcome.fail(Reason.TIMEOUT, "stop here: only the expectation is under test")
+
+
+@pytest.mark.parametrize("onto", [vessel_steps.IN_HOLDER, vessel_steps.ON_FLOOR])
+def test_a_release_expects_the_vessel_to_settle_on_its_support(onto):
+    """The position set-down ends 0.5 mm above the support, so the opening fingers let the vessel drop onto it:
+    that landing is the release's purpose, not an unplanned contact (it was judged a collision when the vessel
+    touched nothing as the fingers began to open)."""
+    ep = _OpeningFingers()
+    vessel_steps.release_vessel(onto)(ep)  # type: ignore[arg-type]
+    assert set(onto) <= set(ep.expected)
+
+
+@pytest.mark.slow
+def test_a_60_mm_beaker_is_set_down_in_its_holder_and_released():
+    """A thinner, taller beaker than the default (radius 30 mm, 110 mm tall; its socket is sized from it): placed by
+    the paper's position line and released, it stands seated in the holder. Before the release expected the
+    vessel's support, this run ended in `collision` when the released vessel landed on the socket's floor."""
+    from executive.execution.runner import run_task
+
+    task = load_task(DEFAULT_TASK)
+    v = task.scene.vessel
+    task = task.updated({"steps": ["open_window", "grasp_vessel", "place_in_holder"], "scene.vessel.radius": 0.03,
+                         "scene.vessel.height": 0.11, "scene.vessel.fill_height": 0.06, "scene.vessel.fill_mass": 0.2})
+    assert task.scene.vessel.radius < v.radius and task.placement.strategy == "position"
+    r = run_task(task, metrics=False, keep_log=False)
+    assert r.success, [(s.name, s.detail) for s in r.steps if not s.success]
+    assert [u.name for u in r.step("place_in_holder").substates][-1] == "verify_seated"
 
 
 @pytest.mark.slow

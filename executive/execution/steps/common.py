@@ -27,7 +27,7 @@ from executive.outcome import Outcome, Reason
 from executive.robot import FINGER_OPEN, pad_gap
 from executive.execution.episode import Episode
 from executive.execution.machine import Leaf
-from executive.execution.monitor import Sample
+from executive.execution.monitor import Expected, Sample
 
 VESSEL_NEAR = frozenset((f, "vessel") for f in FINGERS)  # the fingers straddle the free vessel by design
 
@@ -167,6 +167,10 @@ def close_on(body: str, link: str | None, min_force: float, width: Callable[[Epi
     return fn
 
 
-def release(ep: Episode) -> Outcome:
-    """Open the fingers: they leave what they touch now (the handle, the vessel), which stands on its support."""
-    return ep.gripper(FINGER_OPEN, expect=ep.judge.contacts_now(ep.vessel_in_hand))
+def release(ep: Episode, *, onto: Expected = ()) -> Outcome:
+    """Open the fingers: they leave what they touch now (the handle, the vessel), which stands on its support.
+
+    ``onto``: what the held vessel may come to rest on as the fingers let it go (its support): a set-down
+    that ends just above the support (the paper's position line) lets the vessel drop that last bit.
+    """
+    return ep.gripper(FINGER_OPEN, expect=ep.judge.contacts_now(ep.vessel_in_hand) + tuple(onto))

@@ -11,6 +11,7 @@ the judges' verdicts, read off the simulated state.
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 
@@ -67,16 +68,23 @@ def grip_vessel(ep: Episode) -> Outcome:
     return out
 
 
-def release_vessel(ep: Episode) -> Outcome:
-    """Open the fingers; the vessel counts as released only once neither pad touches it (the judges')."""
-    out = release(ep)
-    if not out.success:
-        return out  # still held: the monitors, the planner and the model keep carrying it
-    pinched = ep.judge.released()
-    if pinched is not None:
-        return pinched
-    ep.let_go_of_vessel()
-    return out
+IN_HOLDER: Expected = (("held", "holder"),)  #: setting down or lifting: the held vessel meets the socket
+ON_FLOOR: Expected = (("held", "station.station_frame"),)  #: … or the station's floor
+
+
+def release_vessel(onto: Expected) -> Callable[[Episode], Outcome]:
+    """Open the fingers over the support ``onto`` (the vessel may settle on it as they open); the vessel counts as
+    released only once neither pad touches it (the judges')."""
+    def fn(ep: Episode) -> Outcome:
+        out = release(ep, onto=onto)
+        if not out.success:
+            return out  # still held: the monitors, the planner and the model keep carrying it
+        pinched = ep.judge.released()
+        if pinched is not None:
+            return pinched
+        ep.let_go_of_vessel()
+        return out
+    return fn
 
 
 def verify_lifted(ep: Episode) -> Outcome:
@@ -108,10 +116,6 @@ def grasp_vessel(task: TaskSpec) -> list[Leaf]:
         Do("verify_lifted", verify_lifted),
         Do("retreat_with_vessel", lambda ep: ep.line(station(ep).X_carry, check=grasp_lost)),
     ]
-
-
-IN_HOLDER: Expected = (("held", "holder"),)  #: setting down or lifting: the held vessel meets the socket
-ON_FLOOR: Expected = (("held", "station.station_frame"),)  #: … or the station's floor
 
 
 def _tuning(ep: Episode) -> PlacementTuning:
@@ -156,7 +160,7 @@ def place_in_holder(task: TaskSpec) -> list[Leaf]:
         Do("choose_holder_place", choose("holder", _holder_place_setup, Mode.PLACE)),
         Do("carry_to_holder", lambda ep: ep.carry(_held_at(ep, holder(ep), holder(ep).X_lift), check=grasp_lost)),
         Do("lower_into_holder", set_down_in_holder),
-        Do("release_in_holder", release_vessel),
+        Do("release_in_holder", release_vessel(IN_HOLDER)),
         Do("retreat_from_holder", lambda ep: ep.line(holder(ep).X_pre, allowed=near)),
         Do("verify_seated", verify_seated),
     ]
@@ -176,7 +180,7 @@ def return_vessel(task: TaskSpec) -> list[Leaf]:
                                                    check=grasp_lost)),
         Do("insert_vessel", lambda ep: ep.line(_held_at(ep, station(ep), station(ep).X_lift), check=grasp_lost)),
         Do("lower_vessel", set_down_in_station),
-        Do("release_vessel", release_vessel),
+        Do("release_vessel", release_vessel(ON_FLOOR)),
         Do("retreat_from_vessel", lambda ep: ep.line(station(ep).X_pre, allowed=near)),
         Do("verify_returned", verify_returned),
     ]
