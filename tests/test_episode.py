@@ -104,8 +104,9 @@ def test_a_60_mm_beaker_is_set_down_in_its_holder_and_released():
 
     task = load_task(DEFAULT_TASK)
     v = task.scene.vessel
-    task = task.updated({"steps": ["open_window", "grasp_vessel", "place_in_holder"], "scene.vessel.radius": 0.03,
-                         "scene.vessel.height": 0.11, "scene.vessel.fill_height": 0.06, "scene.vessel.fill_mass": 0.2})
+    task = task.updated({"steps": ["grasp_vessel", "place_in_holder"], "scene.station.sash.initial_opening": 0.25,
+                         "scene.vessel.radius": 0.03, "scene.vessel.height": 0.11, "scene.vessel.fill_height": 0.06,
+                         "scene.vessel.fill_mass": 0.2})  # the sash stands open: the steps that matter only
     assert task.scene.vessel.radius < v.radius and task.placement.strategy == "position"
     r = run_task(task, metrics=False, keep_log=False)
     assert r.success, [(s.name, s.detail) for s in r.steps if not s.success]
