@@ -113,22 +113,6 @@ def test_a_60_mm_beaker_is_set_down_in_its_holder_and_released():
     assert [u.name for u in r.step("place_in_holder").substates][-1] == "verify_seated"
 
 
-@pytest.mark.slow
-def test_the_world_holds_only_the_finger_gear_after_every_step_of_a_full_episode():
-    """No constraint fakes a grasp at any time: after each step the world's only constraint is the Hand-E's gear."""
-    from executive.execution.runner import run_task
-
-    seen: dict[str, list] = {}
-
-    def after_step(ep, name):
-        seen[name] = ep.world.constraints()
-
-    result = run_task(load_task(DEFAULT_TASK), metrics=False, keep_log=False, keyframes=after_step)
-    assert result.success, [(s.name, s.detail) for s in result.steps if not s.success]
-    gear = [("robot", "hande_left_finger", "robot", "hande_right_finger")]
-    assert seen and all(c == gear for c in seen.values()), seen
-
-
 def test_a_goal_beyond_the_arms_reach_fails_the_early_ik_check_with_the_distance_left():
     """Each step solves its goal's IK before anything moves: unreachable is an outcome with the remaining mm.
 

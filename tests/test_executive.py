@@ -32,7 +32,8 @@ def _task(**updates) -> TaskSpec:
     return TaskSpec.model_validate_json(json.dumps(merge(doc, updates)), strict=True)
 
 
-TASKS = sorted((DEFAULT_TASK.parent).glob("*.yaml"))
+#: every shipped task but the default, which runs as shipped in the seed-7 regression run below (same task, same seed)
+TASKS = sorted(p for p in DEFAULT_TASK.parent.glob("*.yaml") if p != DEFAULT_TASK)
 
 
 @pytest.mark.parametrize("path", TASKS, ids=[p.stem for p in TASKS])
@@ -59,11 +60,20 @@ def test_metrics_see_the_tcp_where_the_world_has_it_when_the_base_is_moved():
 
 @pytest.mark.parametrize("seed", REGRESSION_SEEDS)
 def test_mbsmc_completes_every_step_of_the_default_task(seed):
-    """MBSMC tracks to ~1e-3 rad: sash up, vessel out, into the holder, back, sash down — each checked physically."""
-    result = run(_task(seed=seed), controller="mbsmc", metrics=False)
+    """MBSMC tracks to ~1e-3 rad: sash up, vessel out, into the holder, back, sash down — each checked physically.
+
+    No constraint fakes a grasp at any time: after each step the world's only constraint is the Hand-E's gear."""
+    constraints: dict[str, list] = {}
+
+    def after_step(ep, name):
+        constraints[name] = ep.world.constraints()
+
+    result = run(_task(seed=seed), controller="mbsmc", metrics=False, keyframes=after_step)
     failed = [(s.name, s.reason.value, s.detail) for s in result.steps if not s.success]
     assert result.success, failed
     assert [s.name for s in result.steps] == ["open_window", "grasp_vessel", "place_in_holder", "return_vessel", "close_window"]
+    gear = [("robot", "hande_left_finger", "robot", "hande_right_finger")]
+    assert len(constraints) == 5 and all(c == gear for c in constraints.values()), constraints
     # MBSMC's ≈ 1 mm of TCP tracking deviation stays inside the 3 mm padding its motions were planned with
     checked = [u.metrics["clearance_shortfall_mm"] for s in result.steps for u in s.substates
                if "clearance_shortfall_mm" in u.metrics]
