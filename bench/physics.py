@@ -70,7 +70,8 @@ class _Probe:
         return self.step(*args, **kwargs)
 
     def _variants(self, cid: int):
-        """name → setup(on): one solver change against the task's settings (``on``), then undone."""
+        """name → (setup(on), residual): one solver change against the task's settings (``on``), then undone, and
+        the residual threshold the solver runs to under it."""
         pb, sim = self.pb, self.task.sim
         gear = pb.getConstraintUniqueId(0, physicsClientId=cid)  # the world's one constraint: the finger gear
         gear_force = pb.getConstraintInfo(gear, physicsClientId=cid)[10]  # its maxAppliedForce, as the world set it
@@ -78,18 +79,20 @@ class _Probe:
                 "enableConeFriction": 1}
 
         def engine(key: str, value):
-            return lambda on: pb.setPhysicsEngineParameter(**{key: value if on else task[key]}, physicsClientId=cid)
+            setup = lambda on: pb.setPhysicsEngineParameter(**{key: value if on else task[key]},  # noqa: E731
+                                                            physicsClientId=cid)
+            return setup, value if key == "solverResidualThreshold" else sim.solver_residual
 
         return {
-            "default": lambda on: None,
+            "default": (lambda on: None, sim.solver_residual),
             "iterations_300": engine("numSolverIterations", 300),  # how many a converged solve needs
             "iterations_50": engine("numSolverIterations", 50),
             "iterations_20": engine("numSolverIterations", 20),
             "residual_1e-5": engine("solverResidualThreshold", 1e-5),
             "residual_1e-4": engine("solverResidualThreshold", 1e-4),
             "pyramid_friction": engine("enableConeFriction", 0),
-            "no_finger_gear": lambda on: pb.changeConstraint(gear, maxForce=0.0 if on else gear_force,
-                                                             physicsClientId=cid),
+            "no_finger_gear": (lambda on: pb.changeConstraint(gear, maxForce=0.0 if on else gear_force,
+                                                              physicsClientId=cid), sim.solver_residual),
         }
 
     def _solves(self, cid: int, state: int, setup, residual: float) -> tuple[int, float]:
@@ -115,7 +118,7 @@ class _Probe:
         variants = self._variants(cid)
         best: dict[str, float] = {}
         for _ in range(self.reps):
-            for name, setup in variants.items():
+            for name, (setup, _) in variants.items():
                 pb.restoreState(state, physicsClientId=cid)
                 setup(True)
                 t = []
@@ -127,18 +130,12 @@ class _Probe:
                 setup(False)
                 med = statistics.median(t) * 1e6
                 best[name] = min(best.get(name, med), med)
-        solves = {name: self._solves(cid, state, setup, self._residual(name)) for name, setup in variants.items()}
+        solves = {name: self._solves(cid, state, setup, residual) for name, (setup, residual) in variants.items()}
         pb.restoreState(state, physicsClientId=cid)
         contacts = len(pb.getContactPoints(physicsClientId=cid))
         pb.removeState(state, physicsClientId=cid)
         return {"contacts": contacts, **{k: {"us_per_step": round(v, 1), "iterations": solves[k][0],
                                              "converged": round(solves[k][1], 2)} for k, v in best.items()}}
-
-    def _residual(self, variant: str) -> float:
-        """The residual threshold the solver runs to under ``variant``: its own, else the task's."""
-        if variant.startswith("residual_"):
-            return float(variant.removeprefix("residual_"))
-        return self.task.sim.solver_residual
 
 
 def main() -> None:
