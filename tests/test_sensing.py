@@ -212,3 +212,47 @@ def test_a_brush_against_the_arm_stops_the_transit_which_resumes_once_it_has_gon
             assert "resumed" not in out.metrics
     finally:
         ep.close()
+
+
+def test_the_detector_trips_exactly_where_its_full_dynamic_thresholds_say():
+    """The detector skips the dynamic thresholds when every joint is within its static one (they only add to
+    it): on random motions with pushes near the thresholds, each step's verdict and the trip's thresholds are
+    those of the full computation (written out here from the class's docstring), so the shortcut changes
+    nothing the robot decides."""
+    import math
+
+    from executive.control.observer import CollisionDetector, MomentumObserver
+
+    model = ArmModel()
+    thr = np.array([2.0, 2.0, 1.4, 0.35, 0.35, 0.115])
+    fast = CollisionDetector(MomentumObserver(model, 1e-3, divider=1), thr, warmup_s=0.005, baseline_s=0.5)
+    ob = MomentumObserver(model, 1e-3, divider=1)  # the reference's own observer
+    a = 1.0 - math.exp(-ob.h / 0.5)
+    rng = np.random.default_rng(3)
+    trips = 0
+    for _ in range(40):
+        q, qd = rng.uniform(-2, 2, 6), rng.uniform(-1, 1, 6)
+        fast.reset(q, qd)
+        ob.reset(q, qd)
+        g = pin.rnea(model.model, model.data, q, np.zeros(6), np.zeros(6))
+        push = rng.normal(0.0, 1.0, 6) * thr * rng.uniform(0.5, 2.0)
+        for k in range(60):
+            tau = g + (push if k > 20 else 0.0) + rng.normal(0.0, 0.05, 6)
+            qdd_ref = rng.normal(0.0, 2.0, 6)
+            got = fast.update(q, qd, tau, qdd_ref)
+            ob.update(q, qd, tau)
+            if ob.steps <= fast.warmup:  # settling: the baseline follows the residual
+                baseline, n_lp = ob.residual.copy(), ob.nle.copy()
+                assert got is None
+                continue
+            difference = ob.residual - baseline
+            baseline += a * difference
+            n_lp += a * (ob.nle - n_lp)
+            limit = thr + fast.inertia_error * (np.abs(ob.M @ qdd_ref) + np.abs(ob.nle - n_lp))
+            over = np.abs(difference) / limit
+            want = int(np.argmax(over)) if over.max() > 1.0 else None
+            assert got == want, (k, got, want)
+            if want is not None:
+                trips += 1
+                assert np.array_equal(fast.limit, limit)
+    assert trips > 10  # the pushes do cross the thresholds

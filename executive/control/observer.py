@@ -27,6 +27,7 @@ mean commanded torque of both).
 from __future__ import annotations
 
 import math
+import operator
 
 import numpy as np
 import pinocchio as pin
@@ -38,6 +39,14 @@ __all__ = ["MomentumObserver", "CollisionDetector", "thresholds"]
 GAIN = 50.0  #: 1/s; the residual's bandwidth: 63 % of a step of external torque within 20 ms, and the encoders'
 #: velocity noise (5e-4 rad/s through M ≈ 3.5 kg·m² on the shoulder) at K·M·σ ≈ 0.09 N·m
 RATE_DIVIDER = 2  #: 1 kHz cycles per observer step (500 Hz)
+_LOWER = np.tril_indices(6, -1)  #: the mass matrix's strict lower triangle
+
+
+def _symmetric(M: np.ndarray) -> np.ndarray:
+    """``M`` (a new array) with its lower triangle copied from its upper one, in place: CRBA computes the upper
+    triangle only, and some Pinocchio releases return it unmirrored. About a tenth of the cost of ``np.triu`` twice."""
+    M[_LOWER] = M.T[_LOWER]
+    return M
 
 
 class MomentumObserver:
@@ -64,8 +73,7 @@ class MomentumObserver:
         self.steps = 0  #: observer steps since the last reset
 
     def _momentum(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        M = pin.crba(self._m, self._d, q)
-        self.M = M = np.triu(M) + np.triu(M, 1).T
+        self.M = M = _symmetric(pin.crba(self._m, self._d, q).copy())
         return M @ qd
 
     def reset(self, q: np.ndarray, qd: np.ndarray) -> None:
@@ -126,8 +134,13 @@ class CollisionDetector:
         self.warmup = max(1, int(round(warmup_s / observer.h)))
         self._a = 1.0 - math.exp(-observer.h / baseline_s)
         self.thresholds = np.asarray(thresholds, dtype=float)
+        if not inertia_error >= 0.0:
+            raise ValueError(f"inertia_error must be >= 0, got {inertia_error}")
         self.inertia_error = float(inertia_error)
-        self.limit = self.thresholds.copy()  #: the thresholds at the last step, dynamic part included (N·m)
+        self._static = self.thresholds.tolist()
+        #: the thresholds, dynamic part included (N·m), at the last step whose difference passed the static ones
+        #: (only such a step can trip, and only a trip reads them)
+        self.limit = self.thresholds.copy()
         self._n_lp = np.zeros(6)
         self.baseline = np.zeros(6)
         self.difference = np.zeros(6)  #: r − baseline at the last step (N·m)
@@ -151,6 +164,8 @@ class CollisionDetector:
         np.subtract(r, self.baseline, self.difference)
         self.baseline += self._a * self.difference
         self._n_lp += self._a * (ob.nle - self._n_lp)
+        if all(map(operator.le, map(abs, self.difference.tolist()), self._static)):
+            return None  # within the static thresholds, so within the dynamic ones, which only add to them
         self.limit = self.thresholds + self.inertia_error * (np.abs(ob.M @ qdd_ref) + np.abs(ob.nle - self._n_lp))
         over = np.abs(self.difference) / self.limit
         j = int(np.argmax(over))
