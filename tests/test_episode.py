@@ -125,3 +125,19 @@ def test_a_goal_beyond_the_arms_reach_fails_the_early_ik_check_with_the_distance
     finally:
         ep.close()
     assert out.reason is Reason.IK_UNREACHABLE and "mm" in out.detail, out.detail
+
+
+def test_an_episode_removes_its_scene_files_when_it_closes():
+    """Each scene was written to its own /tmp directory and left there (88 kB each, two an episode): a campaign
+    of a thousand episodes left 176 MB. The world's, the map's and the belief's files live and die with the episode."""
+    ep = Episode(load_task(DEFAULT_TASK))
+    try:
+        layouts = [ep.world_layout, ep.layout]
+        ep.belief.correct_base((0.002, 0.0, 0.0), 0.0)  # a corrected belief writes a scene of its own
+        layouts.append(ep.layout)
+        files = [b.urdf for lay in layouts for name, b in lay.bodies.items() if name != "robot"]
+        assert len({f.parent for f in files}) >= 2  # the corrected belief is a scene of its own
+        assert all(f.is_file() and ep.files in f.parents for f in files)
+    finally:
+        ep.close()
+    assert not ep.files.exists() and not any(f.exists() for f in files)

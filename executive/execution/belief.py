@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -70,6 +71,7 @@ class Belief:
     learned: list[LearnedBox] = field(default_factory=list)
     localised: dict[str, Localised] = field(default_factory=dict)
     version: int = 0
+    files: Path | None = None  #: where its scene files go (:func:`~executive.sim.scene.build_scene`'s ``root``)
     _layout: SceneLayout | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -82,7 +84,7 @@ class Belief:
     def layout(self) -> SceneLayout:
         """The believed cell's geometry and frames (built once per belief change)."""
         if self._layout is None:
-            self._layout = build_scene(self.scene)
+            self._layout = build_scene(self.scene, root=self.files)
         return self._layout
 
     def _update(self, changes: dict) -> None:

@@ -31,8 +31,11 @@ reproducible on its own.
 from __future__ import annotations
 
 import math
+import shutil
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -104,8 +107,15 @@ class Episode(Motions):
         self.streams = Streams.from_seed(task.seed)
         # --- the world: what the physics holds (the judges' and the sensors' side)
         world_task = task.world()
-        self.world_layout: SceneLayout = build_scene(world_task.scene)
-        self.world = World(self.world_layout, task.sim, gui=gui, connect_direct=connect_direct)
+        #: the episode's own directory for its generated scene files (the world's and the belief's), removed by
+        #: :meth:`close`: a campaign of a thousand scenes leaves none behind
+        self.files = Path(tempfile.mkdtemp(prefix="executive-episode-"))
+        try:
+            self.world_layout: SceneLayout = build_scene(world_task.scene, root=self.files)
+            self.world = World(self.world_layout, task.sim, gui=gui, connect_direct=connect_direct)
+        except BaseException:
+            shutil.rmtree(self.files, ignore_errors=True)
+            raise
         self.plant = Plant(task.plant, self.world, rng=self.streams.noise)
         v_true = world_task.scene.vessel
         self.monitor = SafetyMonitor(task.safety, self.world, task.sim.gravity, vessel=v_true,
@@ -119,7 +129,7 @@ class Episode(Motions):
                              in_hand_error=task.plant.in_hand_error)
         self.robot = SimRobot(self.world, self.plant, ft, camera)
         # --- the belief: the map, corrected by what the robot senses
-        self.belief = Belief(task.scene)
+        self.belief = Belief(task.scene, files=self.files)
         base = self.belief.layout.bodies["robot"]
         self.arm = ArmModel(base_xyz=base.xyz, base_yaw=base.yaw)  #: the controller's model (payload belief)
         self._kin_version = -1
@@ -152,7 +162,9 @@ class Episode(Motions):
         self.controller.reset()
 
     def close(self) -> None:
+        """Disconnect the world and remove the episode's scene files."""
         self.world.close()
+        shutil.rmtree(self.files, ignore_errors=True)
 
     @property
     def dt(self) -> float:

@@ -81,7 +81,7 @@ def run_task(task: TaskSpec, *, controller: str | None = None, gui: bool = False
         sim_time = ep.robot.time()
         perception_s = ep.perception_time
         base = ep.world_layout.bodies["robot"]
-        knowledge = ep.judge.knowledge(build_scene(task.scene), ep.layout,
+        knowledge = ep.judge.knowledge(build_scene(task.scene, root=ep.files), ep.layout,
                                        vessel_W=None if ep.vessel_in_hand else ep.belief.vessel_W)
         log = ep.log.take() if metrics or keep_log else {}
         gains = ep.controller.gains.model_dump(mode="json")

@@ -324,18 +324,20 @@ def _write_if_changed(p: Path, text: str) -> Path:
     return p
 
 
-def build_scene(spec: SceneSpec, out_dir: Path | None = None) -> SceneLayout:
+def build_scene(spec: SceneSpec, out_dir: Path | None = None, *, root: Path | None = None) -> SceneLayout:
     """Write the scene's URDFs and compute its named frames.
 
     Args:
         spec: the scene section of a task.
-        out_dir: where the generated URDFs go; by default a directory under the system's
-            temporary folder named by the spec's hash (so identical scenes share files).
+        out_dir: where the generated URDFs go; by default ``executive-scene-<hash>`` (the spec's
+            hash, so identical scenes share files) under ``root``.
+        root: by default the system's temporary folder. An episode passes a directory of its own
+            and removes it when it closes, so a campaign leaves no files behind.
     """
     if not ROBOT_URDF.is_file():
         raise AssetError(f"robot URDF missing: {ROBOT_URDF}")
     key = hashlib.sha256(spec.model_dump_json().encode()).hexdigest()[:16]
-    out = out_dir or Path(tempfile.gettempdir()) / f"executive-scene-{key}"
+    out = out_dir or Path(root if root is not None else tempfile.gettempdir()) / f"executive-scene-{key}"
     out.mkdir(parents=True, exist_ok=True)
     docs = {
         "floor": _floor_urdf(),
