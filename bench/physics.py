@@ -8,10 +8,11 @@ the carry, the set-down, the sash lowering, the return home), freezes the world
 the arm's last torque command re-sent before each (untimed), ``--reps`` rounds with the
 variants interleaved, the median step of the best round. Variants change one solver setting
 each against the task's: solver iterations, residual threshold, pyramid instead of cone
-friction, no finger gear. Then the state is restored and the episode goes on. Timing from
-one frozen state removes the run-to-run noise that per-step medians of whole episodes carry
-(the scene differs between phases; a variant at one state is compared with the default at
-the same state). A variant's cost figure says nothing of its accuracy: see the note of the
+friction, no finger gear; one is a diagnosis, not a setting (fingers ten times as heavy: what
+the sash grip's convergence depends on, :meth:`_Probe._finger_mass`). Then the state is
+restored and the episode goes on. Timing from one frozen state removes the run-to-run noise
+that per-step medians of whole episodes carry (the scene differs between phases; a variant at
+one state is compared with the default at the same state). A variant's cost figure says nothing of its accuracy: see the note of the
 issue for the force and slip each one gives up.
 
 Each variant also runs ``--steps`` untimed steps from the same state with Bullet's solver
@@ -93,7 +94,23 @@ class _Probe:
             "pyramid_friction": engine("enableConeFriction", 0),
             "no_finger_gear": (lambda on: pb.changeConstraint(gear, maxForce=0.0 if on else gear_force,
                                                               physicsClientId=cid), sim.solver_residual),
+            "fingers_10x_mass": (self._finger_mass(cid, 10.0), sim.solver_residual),
         }
+
+    def _finger_mass(self, cid: int, factor: float):
+        """A diagnosis, not a setting: each finger ``factor`` times as heavy. The sash grip's solve is slow
+        because a 46 g finger, light along its stroke, squeezes a handle that cannot move that way; a real
+        finger also carries its drive's reflected inertia, which Bullet's multibodies have no joint armature
+        for, and a heavier link also weighs more (0.83 kg at 10×), so this shows the cause, not a fix."""
+        pb, w = self.pb, self.episode.world
+        robot = w.ids("robot")
+        links = [w.ids("robot", n) for n in ("hande_left_finger", "hande_right_finger")]
+        mass = {li: pb.getDynamicsInfo(robot, li, physicsClientId=cid)[0] for li in links}
+
+        def setup(on: bool) -> None:
+            for li in links:
+                pb.changeDynamics(robot, li, mass=mass[li] * (factor if on else 1.0), physicsClientId=cid)
+        return setup
 
     def _solves(self, cid: int, state: int, setup, residual: float) -> tuple[int, float]:
         """(median iterations, share converged) of ``steps`` steps from ``state`` under ``setup``, untimed."""
