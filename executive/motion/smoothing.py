@@ -173,7 +173,7 @@ def smooth(path: np.ndarray, cfg: SmoothingConfig = SmoothingConfig(), *, checke
             return Outcome.fail(Reason.TRAJECTORY_INVALID, f"position limit at t = {t[k]:.3f} s",
                                 duration_s=traj.duration), None
         for k in range(0, len(traj), cfg.check_every):
-            hit = checker.first_collision(q[k]) if not checker.is_valid(q[k]) else None
+            hit = checker.first_collision(q[k])
             if hit:
                 return Outcome.fail(Reason.TRAJECTORY_INVALID, f"collision at t = {t[k]:.3f} s ({hit})",
                                     duration_s=traj.duration), None
