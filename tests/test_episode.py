@@ -141,3 +141,15 @@ def test_an_episode_removes_its_scene_files_when_it_closes():
     finally:
         ep.close()
     assert not ep.files.exists() and not any(f.exists() for f in files)
+
+
+def test_an_episode_never_closed_still_removes_its_scene_files_once_it_is_gone():
+    """A script that forgets ``close()`` leaves nothing behind either: the files go with the episode object."""
+    import gc
+
+    ep = Episode(load_task(DEFAULT_TASK))
+    files = ep.files
+    assert any(files.rglob("*.urdf"))
+    del ep
+    gc.collect()
+    assert not files.exists()

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 import shutil
 import tempfile
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -110,11 +111,12 @@ class Episode(Motions):
         #: the episode's own directory for its generated scene files (the world's and the belief's), removed by
         #: :meth:`close`: a campaign of a thousand scenes leaves none behind
         self.files = Path(tempfile.mkdtemp(prefix="executive-episode-"))
+        self._remove_files = weakref.finalize(self, shutil.rmtree, self.files, ignore_errors=True)  # also at exit
         try:
             self.world_layout: SceneLayout = build_scene(world_task.scene, root=self.files)
             self.world = World(self.world_layout, task.sim, gui=gui, connect_direct=connect_direct)
         except BaseException:
-            shutil.rmtree(self.files, ignore_errors=True)
+            self._remove_files()
             raise
         self.plant = Plant(task.plant, self.world, rng=self.streams.noise)
         v_true = world_task.scene.vessel
@@ -164,7 +166,7 @@ class Episode(Motions):
     def close(self) -> None:
         """Disconnect the world and remove the episode's scene files."""
         self.world.close()
-        shutil.rmtree(self.files, ignore_errors=True)
+        self._remove_files()
 
     @property
     def dt(self) -> float:
