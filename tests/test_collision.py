@@ -40,6 +40,24 @@ def test_broad_phase_agrees_with_the_exhaustive_pair_loop(lab):
         assert c.is_valid(q) == (not pin.computeCollisions(c.model, c.data, c.geom, c.gdata, q, True))
 
 
+def test_first_collision_names_a_pair_that_collides_exactly_where_every_pair_is_checked(lab):
+    # it asks the broad phase first: the name must still come wherever the exhaustive loop finds a contact, and be
+    # a pair that does touch
+    _, layout = lab
+    c = CollisionChecker(layout)
+    names = {f"{c.geom.geometryObjects[p.first].name} – {c.geom.geometryObjects[p.second].name}": k
+             for k, p in enumerate(c.geom.collisionPairs)}
+    hits = 0
+    for q in np.random.default_rng(1).uniform(-np.pi, np.pi, (200, 6)):
+        hit = c.first_collision(q)
+        exhaustive = pin.computeCollisions(c.model, c.data, c.geom, c.gdata, q, False)
+        assert (hit is not None) == exhaustive
+        if hit is not None:
+            hits += 1
+            assert c.gdata.collisionResults[names[hit]].isCollision(), hit
+    assert 20 < hits < 200  # both kinds of configuration were asked about
+
+
 def test_folding_the_elbow_shut_is_a_self_collision(lab):
     # elbow at 3.1 rad lays the forearm back on the upper arm: the wrist lands on the upper arm
     _, layout = lab
