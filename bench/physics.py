@@ -12,8 +12,8 @@ friction, no finger gear; one is a diagnosis, not a setting (fingers ten times a
 the sash grip's convergence depends on, :meth:`_Probe._finger_mass`). Then the state is
 restored and the episode goes on. Timing from one frozen state removes the run-to-run noise
 that per-step medians of whole episodes carry (the scene differs between phases; a variant at
-one state is compared with the default at the same state). A variant's cost figure says nothing of its accuracy: see the note of the
-issue for the force and slip each one gives up.
+one state is compared with the default at the same state). A variant's cost figure says
+nothing of its accuracy: see the note of the issue for the force and slip each one gives up.
 
 Each variant also runs ``--steps`` untimed steps from the same state with Bullet's solver
 analytics on (``reportSolverAnalytics``: per island, the iterations used and the residual

@@ -133,7 +133,8 @@ class CollisionDetector:
         self.observer = observer
         self.warmup = max(1, int(round(warmup_s / observer.h)))
         self._a = 1.0 - math.exp(-observer.h / baseline_s)
-        self.thresholds = np.asarray(thresholds, dtype=float)
+        self.thresholds = np.array(thresholds, dtype=float)
+        self.thresholds.setflags(write=False)  # read-only: the static check below keeps a copy as floats
         if not inertia_error >= 0.0:
             raise ValueError(f"inertia_error must be >= 0, got {inertia_error}")
         self.inertia_error = float(inertia_error)
