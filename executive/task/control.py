@@ -293,6 +293,11 @@ class PlantSpec(Frozen):
                                                 "run. A calibration on a ChArUco board over some twenty poses leaves "
                                                 "≈ 0.2 mm and 0.03°; 1 cm or 3° is no calibration",
                                     json_schema_extra={"unit": "m, rad"})] = (0.0002, 0.0005)
+    odometry_scale_error: Annotated[float, span(-0.1, 0.1, "", "the base's wheel odometry: measured travel ÷ true "
+                                                "travel − 1 (a scene with docks only)",
+                                                "mecanum rollers slip 1–3 %; 10 % is a flat tyre")] = 0.01
+    odometry_yaw_error: Annotated[float, span(-0.1, 0.1, "", "… measured turn ÷ true turn − 1",
+                                              "as the travel; turning slips more than driving straight")] = 0.01
     delay_cycles: Annotated[int, Field(ge=0, le=50, description="whole control cycles between command and joint; "
                                                                 "0–50: 50 ms would make any law here unstable")] = 1
     pulses: Annotated[tuple[ForcePulseSpec, ...], Field(max_length=100, description="pushes at the TCP (at most 100)")
@@ -303,4 +308,4 @@ class PlantSpec(Frozen):
         """The plant the model describes exactly: every knob zero."""
         return cls(payload_mass=0.0, link_mass_scale=1.0, viscous=(0.0,) * 6, coulomb=(0.0,) * 6,
                    encoder_noise=0.0, velocity_noise=0.0, in_hand_error=0.0, hand_eye_error=(0.0, 0.0),
-                   delay_cycles=0, pulses=())
+                   odometry_scale_error=0.0, odometry_yaw_error=0.0, delay_cycles=0, pulses=())

@@ -135,6 +135,10 @@ def _solids(scene: SceneSpec) -> dict[str, tuple[str, str, _Solid, str]]:
                   _Solid(_rect(*b.center_xy, 0.0, -b.size_xy[0] / 2, b.size_xy[0] / 2, -b.size_xy[1] / 2,
                                b.size_xy[1] / 2), 0.0, top), _fmt_xy(b.center_xy)),
     }
+    for name, d in scene.docks.items():
+        out[f"dock {name}"] = (f"docks.{name}.xy", f"the Ridgeback at dock '{name}'",
+                               _Solid(_rect(*d.xy, d.yaw, c[0] - h[0], c[0] + h[0], c[1] - h[1], c[1] + h[1]),
+                                      c[2] - h[2], c[2] + h[2]), _fmt_xy(d.xy))
     for name, o in scene.obstacles.items():
         hx, hy, hz = (s / 2 for s in o.size)
         out[f"obstacle {name}"] = (f"obstacles.{name}", f"obstacle '{name}'",
@@ -169,7 +173,8 @@ def _overlaps(scene: SceneSpec) -> None:
     obstacles = [k for k in solids if k.startswith("obstacle ")]
     pairs = [("holder", "vessel"), ("holder", "station"), *(("holder", o) for o in obstacles),
              *((o, "vessel") for o in obstacles), *((o, "station") for o in obstacles),
-             ("robot", "bench"), ("robot", "station"), ("robot", "holder"), *(("robot", o) for o in obstacles)]
+             *((r, f) for r in ("robot", *(k for k in solids if k.startswith("dock ")))
+               for f in ("bench", "station", "holder", *obstacles))]
     for a, b in pairs:
         (path, name_a, sa, got), (_, name_b, sb, _) = solids[a], solids[b]
         d = _depth(sa, sb)
@@ -186,12 +191,20 @@ def _rim(scene: SceneSpec) -> None:
                                       f"{v.grasp_height} m − half a 21 mm pad), got {ho.depth}")
 
 
-def _reach(scene: SceneSpec, path: str, what: str, point: np.ndarray, got: str) -> None:
-    shoulder = robot_geometry().shoulder(scene.robot.base_xy, scene.robot.base_yaw)
+def _reach(scene: SceneSpec, path: str, what: str, point: np.ndarray, got: str,
+           base: tuple[float, float, float] | None = None, where: str = "") -> None:
+    x, y, yaw = base if base is not None else (*scene.robot.base_xy, scene.robot.base_yaw)
+    shoulder = robot_geometry().shoulder((x, y), yaw)
     d = float(np.linalg.norm(point - shoulder))
     if d > REACH:
-        raise Invalid(path, f"{what} is {d:.3f} m from the UR5e's shoulder at {_fmt_xy(tuple(np.round(shoulder, 3)))}, "
-                            f"beyond the arm's {REACH:.3f} m reach (TCP included), got {got}")
+        raise Invalid(path, f"{what} is {d:.3f} m from the UR5e's shoulder at {_fmt_xy(tuple(np.round(shoulder, 3)))}"
+                            f"{where}, beyond the arm's {REACH:.3f} m reach (TCP included), got {got}")
+
+
+def _docks(scene: SceneSpec) -> None:
+    if "start" in scene.docks:
+        raise Invalid("docks.start", "'start' is reserved: it names where the robot starts (robot.base_xy, "
+                                     "base_yaw); give this dock another name")
 
 
 def _grasp_points(scene: SceneSpec) -> None:
@@ -222,6 +235,7 @@ def _home_clear(scene: SceneSpec) -> None:
 
 def check_scene(scene: SceneSpec) -> None:
     """Every scene rule (module docstring); raises :class:`Invalid` with a path below ``scene``."""
+    _docks(scene)
     _supports(scene)
     _overlaps(scene)
     _rim(scene)
@@ -245,8 +259,14 @@ def _steps(task: TaskSpec) -> None:
            f"+ {VESSEL_LIFT * 1e3:.0f} mm lift)")
     opening, opened_by = sh.initial_opening, "scene.station.sash.initial_opening"
     vessel = "station"  # where the vessel is: station | hand | holder
-    for i, name in enumerate(names):
+    dock = "start"  # where the base stands
+    for i, (name, step) in enumerate(zip(names, task.steps)):
         at = f"steps[{i}]"
+        if step.to is not None:
+            dock = step.to
+            continue
+        if dock != "start":
+            _reach_at(task, at, name, dock)
         if name in _SASH_STEPS and vessel == "hand":
             raise Invalid(at, f"{name} needs empty fingers, but the vessel is still held after grasp_vessel "
                               f"(place_in_holder comes first), got steps {names}")
@@ -273,6 +293,23 @@ def _steps(task: TaskSpec) -> None:
         elif name == "close_window":
             opening, opened_by = 0.0, "close_window"
         vessel = {"grasp_vessel": "hand", "place_in_holder": "holder", "return_vessel": "station"}.get(name, vessel)
+
+
+def _reach_at(task: TaskSpec, at: str, name: str, dock: str) -> None:
+    """A step after a drive works from that dock: what it touches must be within the arm's reach from there."""
+    scene, top = task.scene, task.scene.bench.height
+    v, ho, sh = scene.vessel, scene.holder, scene.station.sash
+    pose, where = scene.dock_pose(dock), f" (from dock '{dock}')"
+    points = []
+    if name in ("grasp_vessel", "return_vessel"):
+        points.append(("the vessel's grasp point", np.array([*v.xy, top + STATION_FLOOR + v.grasp_height])))
+    if name in ("place_in_holder", "return_vessel"):
+        points.append(("the grasp point over the holder", np.array([*ho.xy, top + ho.base_thickness + v.grasp_height])))
+    if name in _SASH_STEPS:
+        for opening in sorted({sh.initial_opening, task.cartesian.window_opening, 0.0}):
+            points.append((f"the sash handle raised {opening} m", _handle_W(scene, opening)))
+    for what, point in points:
+        _reach(scene, at, f"{name}: {what}", point, f"steps {task.labels}", pose, where)
 
 
 def check_task(task: TaskSpec) -> None:

@@ -25,6 +25,10 @@ __all__ = [
     "VesselSpec",
     "HolderSpec",
     "BoxObstacleSpec",
+    "DockSpec",
+    "DockName",
+    "DOCK_PATTERN",
+    "START_DOCK",
     "RobotSpec",
     "GripperSpec",
     "SimSpec",
@@ -227,6 +231,24 @@ class RobotSpec(Frozen):
                                       "elbow ±π", json_schema_extra={"unit": "rad"})]
 
 
+#: A dock's name: a plain identifier (it names a step instance in the report, ``drive[<name>]``).
+DOCK_PATTERN = r"^[A-Za-z][A-Za-z0-9_-]{0,63}$"
+DockName = Annotated[str, StringConstraints(pattern=DOCK_PATTERN)]
+#: The dock every task has: where the Ridgeback stands when the task starts (``robot.base_xy``, ``base_yaw``).
+START_DOCK = "start"
+
+
+class DockSpec(Frozen):
+    """A named base pose on the lab floor the Ridgeback can drive to (map frame: where the map says it is).
+
+    Where the base really stops differs from it by what its odometry got wrong on the way there
+    (``plant.odometry_scale_error``, ``odometry_yaw_error``): only a look at a fixture corrects that.
+    """
+
+    xy: Annotated[XY, _xy("Ridgeback centre at the dock")]
+    yaw: Yaw = 0.0
+
+
 class GripperSpec(Frozen):
     """Robotiq Hand-E as a force-limited position servo.
 
@@ -267,6 +289,12 @@ def _obstacles_schema(schema: dict) -> None:
     schema["additionalProperties"] = False
 
 
+def _docks_schema(schema: dict) -> None:
+    schema.pop("maxLength", None)
+    schema["maxProperties"] = 16
+    schema["additionalProperties"] = False
+
+
 class SceneSpec(Frozen):
     """Everything physical in the lab cell."""
 
@@ -279,6 +307,24 @@ class SceneSpec(Frozen):
                                json_schema_extra=_obstacles_schema)]
     robot: RobotSpec
     gripper: GripperSpec = GripperSpec()
+    docks: Annotated[ReadOnly[dict[DockName, DockSpec]],
+                     Field(default_factory=FrozenMap, max_length=16,
+                           description="named base poses the Ridgeback can drive to (at most 16); 'start' is "
+                                       "reserved: the pose it starts at (robot.base_xy, base_yaw). A scene with "
+                                       "docks has a driving base: its three planar joints are held by the wheel "
+                                       "servos, not welded to the floor", json_schema_extra=_docks_schema)]
+
+    @property
+    def mobile(self) -> bool:
+        """Whether the base drives (a scene with docks): the simulator then gives it planar joints."""
+        return bool(self.docks)
+
+    def dock_pose(self, name: str) -> tuple[float, float, float]:
+        """(x, y, yaw) of dock ``name`` in the map (``start``: the robot's starting pose)."""
+        if name == START_DOCK:
+            return (*self.robot.base_xy, self.robot.base_yaw)
+        d = self.docks[name]
+        return (*d.xy, d.yaw)
 
     @model_validator(mode="after")
     def _layout(self) -> Self:

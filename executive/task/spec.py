@@ -25,15 +25,18 @@ from executive.task.layout import check_task
 from executive.task.loader import load_yaml, validate
 from executive.task.motion import CartesianSpec, PlacementSpec, PlanningConfig, SmoothingConfig
 from executive.task.perception import PerceptionSpec
-from executive.task.scene import SceneSpec, SimSpec
+from executive.task.scene import DOCK_PATTERN, START_DOCK, DockName, SceneSpec, SimSpec
 from executive.task.types import Frozen, FrozenMap, Invalid, ReadOnly, span
 from executive.task.variation import KeyPath, Value, VariationSpec, check_variation
 
-__all__ = ["STEP_NAMES", "StepName", "PolicySpec", "StepSpec", "SafetySpec", "TaskSpec", "load_task"]
+__all__ = ["STEP_NAMES", "DRIVE", "StepName", "PolicySpec", "StepSpec", "SafetySpec", "TaskSpec", "load_task"]
 
 #: The steps an executive knows, in the paper's loop order: the one list of step names.
 STEP_NAMES: tuple[str, ...] = ("open_window", "grasp_vessel", "place_in_holder", "return_vessel", "close_window")
-StepName = Literal[STEP_NAMES]  # type: ignore[valid-type]  # a Literal of the tuple's strings
+#: The parametrised step that moves the base: ``{drive: {to: <dock>}}``; the one step a task may repeat.
+DRIVE = "drive"
+StepName = Literal[(*STEP_NAMES, DRIVE)]  # type: ignore[valid-type]  # a Literal of the tuple's strings
+MAX_STEPS = 64  #: a recipe's steps; the paper's loop has five, a day's workflow a few dozen
 
 
 class PolicySpec(Frozen):
@@ -77,22 +80,64 @@ class PolicySpec(Frozen):
 
 
 class StepSpec(Frozen):
-    """One step of the task; in YAML a bare name or ``{name: …, on_failure: …, timeout: …}``."""
+    """One step of the task; in YAML a bare name, ``{name: …, on_failure: …, timeout: …}``, or a drive:
+    ``{drive: {to: <dock>}}`` (with ``on_failure`` and ``timeout`` beside ``to`` if wanted)."""
 
-    name: StepName = Field(description=f"the step: one of {', '.join(STEP_NAMES)}")
+    name: StepName = Field(description=f"the step: one of {', '.join((*STEP_NAMES, DRIVE))}")
+    to: DockName | None = Field(None, description="drive only: the dock to drive to (a name in scene.docks, or "
+                                                  "'start')")
     on_failure: PolicySpec | None = Field(None, description="overrides the task's failure_policy for this step")
     timeout: Annotated[float, span(0, 3600, "s", "simulated time the step may take",
                                    "a step takes 5–40 s; an hour is surely a mistake", lo_open=True)] = 90.0
+    _label: str = PrivateAttr(default="")
 
     @model_validator(mode="before")
     @classmethod
     def _bare_name(cls, v: Any) -> Any:
-        return {"name": v} if isinstance(v, str) else v
+        if isinstance(v, str):
+            return {"name": v}
+        if isinstance(v, dict) and DRIVE in v:
+            if len(v) != 1:
+                extra = sorted(k for k in v if k != DRIVE)
+                raise Invalid(extra[0], f"a drive step is {{drive: {{to: <dock>}}}} alone, got keys {sorted(v)}")
+            body = v[DRIVE]
+            if isinstance(body, str):
+                return {"name": DRIVE, "to": body}
+            if not isinstance(body, dict):
+                raise Invalid(DRIVE, f"must be {{to: <dock>}}, got {str(body)[:80]!r}")
+            extra = [k for k in body if k not in ("to", "on_failure", "timeout")]
+            if extra:
+                raise Invalid(f"{DRIVE}.{str(extra[0])[:64]}", "unknown key, expected one of: to, on_failure, timeout")
+            return {"name": DRIVE, **body}
+        return v
+
+    @model_validator(mode="after")
+    def _to(self) -> Self:
+        if self.name == DRIVE and self.to is None:
+            raise Invalid("to", "a drive needs the dock it goes to: {drive: {to: <dock>}}")
+        if self.name != DRIVE and self.to is not None:
+            raise Invalid("to", f"only a drive goes somewhere; {self.name} works where the robot stands, got "
+                                f"{self.to!r}")
+        return self
+
+    @property
+    def label(self) -> str:
+        """The step instance's name in the machine and the report: the step's name, ``drive[<dock>]`` for a
+        drive (``drive[<dock>]#2`` for the second drive to the same dock)."""
+        return self._label or (self.name if self.to is None else f"{self.name}[{self.to}]")
 
     @classmethod
     def __get_pydantic_json_schema__(cls, core_schema: Any, handler: Any) -> dict[str, Any]:
         full = handler(core_schema)
-        return {"anyOf": [{"enum": list(STEP_NAMES)}, full], "description": "a step name, or {name, on_failure, timeout}"}
+        props = full.get("properties", {})
+        dock = {"type": "string", "pattern": DOCK_PATTERN, "description": "the dock to drive to (a name in "
+                                                                         "scene.docks, or 'start')"}
+        body = {"type": "object", "additionalProperties": False, "required": ["to"],
+                "properties": {"to": dock, **{k: props[k] for k in ("on_failure", "timeout") if k in props}}}
+        drive = {"type": "object", "properties": {DRIVE: {"anyOf": [dock, body]}}, "required": [DRIVE],
+                 "additionalProperties": False}
+        return {"anyOf": [{"enum": list(STEP_NAMES)}, drive, full],
+                "description": "a step name, {drive: {to: <dock>}}, or {name, to, on_failure, timeout}"}
 
 
 class SafetySpec(Frozen):
@@ -158,8 +203,9 @@ class TaskSpec(Frozen):
     perception: PerceptionSpec = PerceptionSpec()
     plant: PlantSpec = PlantSpec(payload_mass=0.0)
     safety: SafetySpec = SafetySpec()
-    steps: Annotated[tuple[StepSpec, ...], Field(min_length=1, max_length=len(STEP_NAMES),
-                                                 description="the steps to run, in order, each at most once")]
+    steps: Annotated[tuple[StepSpec, ...], Field(min_length=1, max_length=MAX_STEPS,
+                                                 description="the steps to run, in order; each at most once but "
+                                                             "drive, which may repeat")]
     failure_policy: PolicySpec = PolicySpec()
     actual: Annotated[ReadOnly[dict[KeyPath, Value]],
                       Field(default_factory=FrozenMap, max_length=MAX_ACTUAL,
@@ -172,9 +218,20 @@ class TaskSpec(Frozen):
     @model_validator(mode="after")
     def _steps(self) -> Self:
         names = [s.name for s in self.steps]
-        dup = sorted({n for n in names if names.count(n) > 1})
+        dup = sorted({n for n in names if names.count(n) > 1 and n != DRIVE})
         if dup:
-            raise Invalid("steps", f"each step may appear once, repeated: {', '.join(dup)}, got {names}")
+            raise Invalid("steps", f"each step may appear once, repeated: {', '.join(dup)}, got {names} (only a "
+                                  f"drive may repeat)")
+        seen: dict[str, int] = {}
+        for i, st in enumerate(self.steps):
+            if st.to is not None:
+                if st.to != START_DOCK and st.to not in self.scene.docks:
+                    known = ", ".join([START_DOCK, *self.scene.docks])
+                    raise Invalid(f"steps[{i}].drive.to", f"must name a dock of scene.docks or '{START_DOCK}' "
+                                                          f"({known}), got {st.to!r}")
+                base = f"{st.name}[{st.to}]"
+                seen[base] = seen.get(base, 0) + 1
+                st._label = base if seen[base] == 1 else f"{base}#{seen[base]}"
         if self.plant.payload_mass > 0:
             raise Invalid("plant.payload_mass",
                           "must be 0 in a task (the executive carries the real vessel; use plant.model_payload_mass "
@@ -203,6 +260,11 @@ class TaskSpec(Frozen):
             world._source = self._source
             self._world = world
         return self._world
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """The step instances' names, in order (:attr:`StepSpec.label`)."""
+        return tuple(s.label for s in self.steps)
 
     def policy_for(self, step: StepSpec) -> PolicySpec:
         """The failure policy of ``step``: its own ``on_failure``, else the task's."""

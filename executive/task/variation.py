@@ -386,7 +386,7 @@ def check_variation(task: Any) -> None:
     var: VariationSpec = task.variation
     doc = task.model_dump(mode="json")
     doc.pop("variation", None)
-    steps = [s.name for s in task.steps]
+    steps = list(task.labels)
     for k, push in enumerate(var.pushes):
         if push.step not in steps:
             raise Invalid(f"variation.plant.pulses[{k}].step", f"must be one of the task's steps "
