@@ -19,7 +19,7 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["ForceTorqueSensor", "Camera", "Gripper", "RobotInterface", "Image"]
+__all__ = ["ForceTorqueSensor", "Camera", "Gripper", "Base", "RobotInterface", "Image"]
 
 
 class ForceTorqueSensor(Protocol):
@@ -78,6 +78,16 @@ class Gripper(Protocol):
         """Each finger's travel as the gripper reports it (m)."""
 
 
+class Base(Protocol):
+    """The Ridgeback's wheel controller and its odometry (a driving base only)."""
+
+    def command(self, twist: np.ndarray) -> None:
+        """Drive with the body-frame twist (v_x, v_y m/s, ω rad/s); the controller ramps to it within its limits."""
+
+    def odometry(self) -> np.ndarray:
+        """(x, y, yaw) the wheel odometry has integrated since the robot started, in its own start frame."""
+
+
 class RobotInterface(Protocol):
     """The robot as the executive sees it."""
 
@@ -85,6 +95,7 @@ class RobotInterface(Protocol):
     ft: ForceTorqueSensor
     camera: Camera
     gripper: Gripper
+    base: Base | None  #: None: a base that does not drive
 
     def time(self) -> float:
         """The controller's clock (s)."""

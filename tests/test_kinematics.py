@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from executive.sim.model import ArmModel
+from executive.robot import BASE_JOINTS, MOBILE_URDF, ROBOT_URDF
 
 # UR5e standard DH (a, d, alpha), UR's "DH Parameters for calculations of kinematics and dynamics".
 DH = [(0.0, 0.1625, np.pi / 2), (-0.425, 0.0, 0.0), (-0.3922, 0.0, 0.0),
@@ -60,9 +61,28 @@ def test_committed_urdf_is_what_its_generator_writes():
     """The URDF's numbers live in make_urdf.py; a hand edit of the URDF alone would drift from its sources."""
     import importlib.util
 
-    from executive.robot import ROBOT_URDF
+    from executive.robot import MOBILE_URDF, ROBOT_URDF
 
     spec = importlib.util.spec_from_file_location("make_urdf", ROBOT_URDF.with_name("make_urdf.py"))
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     assert mod.text() == ROBOT_URDF.read_text()
+    assert mod.mobile_text() == MOBILE_URDF.read_text()
+
+
+def test_the_mobile_urdf_is_the_same_robot_on_three_planar_joints():
+    """A driving base must not change the arm: every link and joint of the robot is there unchanged, under the
+    floor → x → y → yaw chain; only the root differs."""
+    import xml.etree.ElementTree as ET
+
+    fixed, mobile = ET.parse(ROBOT_URDF).getroot(), ET.parse(MOBILE_URDF).getroot()
+    canon = lambda e: ET.tostring(e)  # noqa: E731
+    for tag in ("link", "joint"):
+        a = {e.get("name"): canon(e) for e in fixed.iter(tag)}
+        b = {e.get("name"): canon(e) for e in mobile.iter(tag)}
+        assert all(b[n] == v for n, v in a.items())  # the robot itself, element for element
+    joints = {e.get("name"): (e.get("type"), e.find("parent").get("link"), e.find("child").get("link"))
+              for e in mobile.iter("joint")}
+    assert [joints[n] for n in BASE_JOINTS] == [("prismatic", "floor", "base_x_link"),
+                                                ("prismatic", "base_x_link", "base_y_link"),
+                                                ("continuous", "base_y_link", "ridgeback_base_link")]

@@ -166,12 +166,33 @@ out.append(joint("hande_body-hande_tcp", "fixed", "hande_body", "hande_tcp", xyz
 out.append(link("hande_tcp", ZERO, comment="TCP: between the fingers, 20 mm short of the tips (160 mm from the flange); a frame of the gripper, so a force at the TCP passes the wrist F/T sensor"))
 out.append("</robot>\n")
 URDF = Path(__file__).with_name("ur5e_hande_ridgeback.urdf")
+MOBILE_URDF = Path(__file__).with_name("ur5e_hande_ridgeback_mobile.urdf")
+
+# The mobile variant, for tasks that drive: the same robot on three planar joints (x, y along the floor's axes,
+# then the yaw) from a massless root on the floor, the way a holonomic (mecanum) base moves. The simulator drives
+# them as the Ridgeback's wheel controller drives its wheels: velocity servos with a force cap. Zero-mass frame
+# links carry a tiny inertia: Featherstone's articulated inertia of a moving link must not be singular, and 1 g
+# beside the 195 kg base changes nothing measurable. [chosen]
+TINY = inertial(0.001, I=(1e-6, 0, 0, 1e-6, 0, 1e-6))
+_planar = [link("floor", ZERO, comment="the floor: the fixed root the base joints move on"),
+           link("base_x_link", TINY, comment="carriage along the floor's x"),
+           link("base_y_link", TINY, comment="carriage along the floor's y"),
+           joint("base_x", "prismatic", "floor", "base_x_link", axis="1 0 0", limit=(-6, 6, 2000, 1.0)),
+           joint("base_y", "prismatic", "base_x_link", "base_y_link", axis="0 1 0", limit=(-6, 6, 2000, 1.0)),
+           joint("base_yaw", "continuous", "base_y_link", "ridgeback_base_link", axis="0 0 1")]
 
 
 def text() -> str:
     return "".join(out)
 
 
+def mobile_text() -> str:
+    head = text().split("<robot name=\"ur5e_hande_ridgeback\">\n", 1)
+    return (head[0].replace("on a stationary Clearpath Ridgeback", "on a driving Clearpath Ridgeback (planar base joints)")
+            + "<robot name=\"ur5e_hande_ridgeback_mobile\">\n" + "".join(_planar) + head[1])
+
+
 if __name__ == "__main__":
     URDF.write_text(text())
-    sys.stdout.write(f"wrote {URDF}\n")
+    MOBILE_URDF.write_text(mobile_text())
+    sys.stdout.write(f"wrote {URDF} and {MOBILE_URDF}\n")

@@ -18,7 +18,7 @@ from executive.sim.ft import WristFTSensor
 from executive.sim.plant import Plant
 from executive.sim.world import World
 
-__all__ = ["SimGripper", "SimRobot", "GRIPPER_COUNT"]
+__all__ = ["SimGripper", "SimBase", "SimRobot", "GRIPPER_COUNT"]
 
 GRIPPER_COUNT = FINGER_OPEN / 255  #: m of each finger's travel per count of the Hand-E's position register
 
@@ -37,6 +37,19 @@ class SimGripper:
         return round(d / GRIPPER_COUNT) * GRIPPER_COUNT
 
 
+class SimBase:
+    """The base's port (:class:`executive.interface.Base`): the wheel controller's command and the odometry."""
+
+    def __init__(self, drive) -> None:
+        self._drive = drive
+
+    def command(self, twist: np.ndarray) -> None:
+        self._drive.command(twist)
+
+    def odometry(self) -> np.ndarray:
+        return self._drive.odometry()
+
+
 class SimRobot:
     """The robot's sensors and actuators on one simulated cell (:class:`executive.interface.RobotInterface`).
 
@@ -51,6 +64,9 @@ class SimRobot:
         self.ft = ft
         self.camera = camera
         self.gripper = SimGripper(world)
+        #: the wheels' controller and odometry (:class:`executive.sim.base.WheelDrive`: its command and odometry
+        #: are the robot's; its true state is the world's), or None
+        self.base = None if world.base is None else SimBase(world.base)
 
     def time(self) -> float:
         return self._world.time

@@ -51,6 +51,8 @@ class Plant:
             world.scale_link_masses(spec.link_mass_scale)
         if any(spec.viscous) or any(spec.coulomb):
             world.set_joint_friction(np.array(spec.viscous), np.array(spec.coulomb))
+        if world.base is not None:  # a driving base: what its wheel odometry gets wrong
+            world.base.scale_error, world.base.yaw_error = spec.odometry_scale_error, spec.odometry_yaw_error
         self.dt = world.dt
         self._d = spec.delay_cycles
         self._buf: list[np.ndarray] = []  # the commands in flight, a ring of delay_cycles entries

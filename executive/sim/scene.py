@@ -64,6 +64,7 @@ class Body:
     yaw: float
     fixed: bool
     known: bool = True  #: in the planner's collision model (an unknown obstacle is in the physics only)
+    mobile: bool = False  #: the robot only: its base drives (planar joints, :data:`executive.robot.MOBILE_URDF`)
 
 
 @dataclass(frozen=True, slots=True)
@@ -355,7 +356,7 @@ def build_scene(spec: SceneSpec, out_dir: Path | None = None, *, root: Path | No
     st, b, r = spec.station, spec.bench, spec.robot
     top = b.height
     bodies = {
-        "robot": Body("robot", ROBOT_URDF, (r.base_xy[0], r.base_xy[1], 0.0), r.base_yaw, True),
+        "robot": Body("robot", ROBOT_URDF, (r.base_xy[0], r.base_xy[1], 0.0), r.base_yaw, True, mobile=spec.mobile),
         "floor": Body("floor", paths["floor"], (0.0, 0.0, 0.0), 0.0, True),
         "bench": Body("bench", paths["bench"], (b.center_xy[0], b.center_xy[1], top), 0.0, True),
         "station": Body("station", paths["station"], (st.front_xy[0], st.front_xy[1], top), st.yaw, True),

@@ -25,7 +25,9 @@ import numpy as np
 import pinocchio as pin
 
 from executive.errors import SimulatorError
-from executive.robot import ARM_JOINTS, CAMERA_FRAME, FINGER_JOINTS, FINGER_OPEN, FT_JOINT, TCP_FRAME, TORQUE_LIMITS
+from executive.robot import (ARM_JOINTS, BASE_JOINTS, CAMERA_FRAME, FINGER_JOINTS, FINGER_OPEN, FT_JOINT, MOBILE_URDF,
+                            TCP_FRAME, TORQUE_LIMITS)
+from executive.sim.base import WheelDrive
 from executive.sim.bullet import (Client, Contact, add_textured_square, check_display, pb, render_orbit, render_pinhole,
                                   rigid_link_pairs)
 from executive.sim.image import write_png
@@ -65,25 +67,23 @@ class World:
         p.setGravity(0.0, 0.0, -sim.gravity)
         p.setPhysicsEngineParameter(fixedTimeStep=sim.time_step, numSolverIterations=sim.solver_iterations, numSubSteps=0,
                                     solverResidualThreshold=sim.solver_residual)
-        self.dt = sim.time_step
-        self._t = 0.0
-        self._started = False
+        self.dt, self._t, self._started = sim.time_step, 0.0, False
         self._wall0: float | None = None
         if gui:
             p.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0)
             p.configureDebugVisualizer(pb.COV_ENABLE_SHADOWS, 1)
             p.resetDebugVisualizerCamera(cameraDistance=2.0, cameraYaw=60.0, cameraPitch=-25.0, cameraTargetPosition=[0.6, -0.1, 0.7])
 
-        self._ids: dict[str, int] = {}
-        self._links: dict[str, dict[str, int]] = {}
-        self._names_by_id: dict[int, str] = {}
+        self._ids, self._links, self._names_by_id = {}, {}, {}  # name → id, name → {link → index}, id → name
         for body in layout.bodies.values():
             quat = pb.getQuaternionFromEuler((0.0, 0.0, body.yaw))
             flags = pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_IMPLICIT_CYLINDER  # true cylinders, no hull margin
             if body.name == "robot":
                 flags |= pb.URDF_USE_SELF_COLLISION  # the arm and gripper can strike themselves (but: rigid_link_pairs)
+            urdf, xyz, quat = ((MOBILE_URDF, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)) if body.mobile  # on its planar joints
+                               else (body.urdf, body.xyz, quat))
             try:
-                uid = p.loadURDF(str(body.urdf), body.xyz, quat, useFixedBase=body.fixed, flags=flags)
+                uid = p.loadURDF(str(urdf), xyz, quat, useFixedBase=body.fixed, flags=flags)
             except pb.error as exc:
                 raise SimulatorError(f"PyBullet could not load {body.urdf}: {exc}") from None
             self._ids[body.name] = uid
@@ -108,6 +108,12 @@ class World:
         self.fingers = [self._joint_index[n] for n in FINGER_JOINTS]
         self.tcp = self._links["robot"][TCP_FRAME]
         self._ft_joint = self._joint_index[FT_JOINT]  # flange → gripper: where the wrist F/T sensor sits
+        rb, bj = layout.bodies["robot"], [self._joint_index[n] for n in BASE_JOINTS if n in self._joint_index]
+        for j, v in zip(bj, (*rb.xyz[:2], rb.yaw)):  # a driving base stands at its pose on its planar joints
+            p.resetJointState(self.robot, j, float(v), 0.0)
+        #: the wheels and odometry of a driving base (:mod:`executive.sim.base`), or None for a base on the floor
+        self.base = WheelDrive(lambda: p.getJointStates(self.robot, bj), lambda v, f: p.setJointMotorControlArray(
+            self.robot, bj, pb.VELOCITY_CONTROL, targetVelocities=v, forces=f), self.dt) if rb.mobile else None
 
         # Torque control: switch off the default velocity motors that would fight it.
         p.setJointMotorControlArray(self.robot, self.arm, pb.VELOCITY_CONTROL, forces=[0.0] * 6)
@@ -126,8 +132,7 @@ class World:
             for link in range(-1, p.getNumJoints(uid)):
                 p.changeDynamics(uid, link, linearDamping=0.0, angularDamping=0.0, frictionAnchor=int(sim.friction_anchor))
 
-        self._tau_limit = np.array(TORQUE_LIMITS)
-        self._tau_low = -self._tau_limit
+        self._tau_limit, self._tau_low = np.array(TORQUE_LIMITS), -np.array(TORQUE_LIMITS)
         self._steps = 0  #: physics steps taken since the clock started
         self._ext: list[tuple[int, int, list[float], list[float]]] = []
         self._cmd = np.zeros(6)
@@ -221,7 +226,7 @@ class World:
 
     def reference_inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """PyBullet's own τ(q, q̇, q̈) of the robot, all 8 joints, under this world's gravity."""
-        return np.array(self._p.calculateInverseDynamics(self.robot, [float(v) for v in q], [float(v) for v in qd], [float(v) for v in qdd]))
+        return np.array(self._p.calculateInverseDynamics(self.robot, *([float(v) for v in a] for a in (q, qd, qdd))))
 
     # ------------------------------------------------------------------ plant knobs
     def set_joint_friction(self, viscous: np.ndarray, coulomb: np.ndarray) -> None:
@@ -281,6 +286,8 @@ class World:
         self._cmd = cmd
         applied = self.last_tau = np.minimum(np.maximum(cmd, self._tau_low), self._tau_limit)  # a new array
         cid = self._c
+        if self.base is not None:
+            self.base.update()
         pb.setJointMotorControlArray(self.robot, self.arm, pb.TORQUE_CONTROL, forces=applied.tolist(), physicsClientId=cid)
         pb.applyExternalForce(self.station, self._sash, self._counterweight_vec, _ORIGIN, pb.LINK_FRAME, physicsClientId=cid)
         if self._ext:
@@ -309,11 +316,8 @@ class World:
     def link_pose(self, body: str, link: str) -> tuple[np.ndarray, np.ndarray]:
         """World position (3,) and rotation matrix (3, 3) of a link frame (the URDF link frame)."""
         uid, li = self._ids[body], self._links[body][link]
-        if li == -1:
-            pos, quat = self._p.getBasePositionAndOrientation(uid)
-        else:
-            st = self._p.getLinkState(uid, li, computeForwardKinematics=True)
-            pos, quat = st[4], st[5]
+        pos, quat = (self._p.getBasePositionAndOrientation(uid) if li == -1
+                     else self._p.getLinkState(uid, li, computeForwardKinematics=True)[4:6])
         return np.array(pos), np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
 
     # ------------------------------------------------------------------ wrist F/T sensor (raw physics)
@@ -330,9 +334,7 @@ class World:
         st = pb.getLinkState(self.robot, self._ft_joint, computeLinkVelocity=int(velocity),
                              computeForwardKinematics=True, physicsClientId=self._c)
         R = np.array(pb.getMatrixFromQuaternion(st[5])).reshape(3, 3)
-        if not velocity:
-            return np.array(st[4]), R
-        return np.array(st[4]), R, np.array(st[6])
+        return (np.array(st[4]), R, np.array(st[6])) if velocity else (np.array(st[4]), R)
 
     def tool_mass_and_com(self) -> tuple[float, tuple[float, float, float]]:
         """Mass (kg) of everything beyond the F/T sensor and its centre of mass in the sensor frame (m)."""
@@ -378,11 +380,8 @@ class World:
 
     def contacts(self, body_a: str, body_b: str | None = None, *, link_a: str | None = None) -> list[Contact]:
         """Contact points of ``body_a`` (optionally one of its links) with ``body_b`` (or anything)."""
-        kw: dict = {"bodyA": self._ids[body_a]}
-        if body_b is not None:
-            kw["bodyB"] = self._ids[body_b]
-        if link_a is not None:
-            kw["linkIndexA"] = self._links[body_a][link_a]
+        kw: dict = {"bodyA": self._ids[body_a], "bodyB": -1 if body_b is None else self._ids[body_b],
+                    "linkIndexA": -2 if link_a is None else self._links[body_a][link_a]}  # PyBullet's "any"
         out = []
         for c in self._p.getContactPoints(**kw):
             if c[8] > 0.0:  # a speculative manifold point, not touching
