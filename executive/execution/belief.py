@@ -122,6 +122,18 @@ class Belief:
         self._update(changes)
         self.localised["station"] = Localised(t, correction)
 
+    def drove(self, pose: tuple[float, float, float]) -> None:
+        """The base drove and its odometry puts it at ``pose`` (x, y, yaw, map frame).
+
+        What the robot located is kept where it was located, in the map's frame, but nothing counts
+        as localised any more: the odometry's error lies between this dock and the last, so the next
+        step looks again.
+        """
+        r = self.scene.robot
+        self._update({"robot": r.model_copy(update={"base_xy": (float(pose[0]), float(pose[1])),
+                                                    "base_yaw": float(pose[2])})})
+        self.localised.clear()
+
     def place_holder(self, X_WH: np.ndarray, correction: tuple[float, float, float], t: float) -> None:
         """The holder was seen at ``X_WH`` (its frame, (4, 4), in the believed world)."""
         self._update(self._with("holder", xy=(float(X_WH[0, 3]), float(X_WH[1, 3])), yaw=_yaw_of(X_WH[:3, :3])))

@@ -247,7 +247,7 @@ def write_summary(directory: Path, plan: CampaignPlan, records: Sequence[Episode
     """``summary.json``, ``summary.md`` and ``plots/`` for ``records``; returns (summary, files, write errors)."""
     meta = {"task": plan.task.source, "episodes": plan.episodes, "controllers": list(plan.controllers),
             "gains": plan.gains, "seed": plan.seed, "hash": plan.hash(), "directory": shown_as or str(directory),
-            "steps": [s.name for s in plan.task.steps], "factors": plan.factors(), "interrupted": interrupted,
+            "steps": list(plan.task.labels), "factors": plan.factors(), "interrupted": interrupted,
             "sequential": plan.sequential, "stopped_early": stopped_early}
     summary = json_safe(summarize(records, meta))
     files, errors = [], []

@@ -180,7 +180,7 @@ def _write(cmp: Comparison, task: TaskSpec, out: Path, keyframe_paths: list[Path
     context = [
         ("task", f"`{task.source}` (sha256 `{task.sha256[:12]}…`)"),
         ("seed", str(task.seed)),
-        ("steps", ", ".join(s.name for s in task.steps)),
+        ("steps", ", ".join(task.labels)),
         ("same conditions for every run", f"link masses ×{plant.link_mass_scale}, model payload "
          f"{plant.model_payload_mass} kg (real vessel carried), encoder noise {plant.encoder_noise} rad, "
          f"command delay {plant.delay_cycles} cycle(s), time step {task.sim.time_step} s"),

@@ -166,7 +166,7 @@ class Judge:
     def belief_error(self, believed: SceneLayout, *, vessel_W: np.ndarray | None = None) -> dict[str, float]:
         """The belief against the world, in the robot's base frame (what matters to the arm): the station's
         and the holder's planar error (mm, °) and the free vessel's (mm). Reported, never used by the robot."""
-        X_B_true = np.linalg.inv(_X(self.layout.bodies["robot"].xyz, self.layout.bodies["robot"].yaw))
+        X_B_true = np.linalg.inv(_X(*self.base()))
         X_B_bel = np.linalg.inv(_X(believed.bodies["robot"].xyz, believed.bodies["robot"].yaw))
         out: dict[str, float] = {}
         for name, attr in (("station", "X_WS"), ("holder", "X_WH")):
@@ -179,6 +179,14 @@ class Judge:
             b = X_B_bel @ np.array([*vessel_W, 1.0])
             out["vessel_error_mm"] = float(np.hypot(*(a[:2] - b[:2]))) * 1e3
         return out
+
+    def base(self) -> tuple[tuple[float, float, float], float]:
+        """Where the base truly stands: its URDF frame's (x, y, 0) and yaw (a driving base's from its joints)."""
+        if self.world.base is None:
+            r = self.layout.bodies["robot"]
+            return r.xyz, r.yaw
+        (x, y, yaw), _ = self.world.base.state()
+        return (float(x), float(y), 0.0), float(yaw)
 
     def knowledge(self, map_layout: SceneLayout, believed: SceneLayout, *, vessel_W: np.ndarray | None) -> dict:
         """The dock, the station, the holder and the vessel as the world, the map and the belief have them
@@ -193,5 +201,8 @@ class Judge:
                 out["vessel_xy"] = [float(vessel[0]), float(vessel[1])]
             return out
         p, _ = self.vessel()
-        return {"world": where(self.layout, p), "map": where(map_layout, map_layout.vessel_home_W),
+        world = where(self.layout, p)
+        (bx, by, _), byaw = self.base()
+        world["base_xy"], world["base_yaw_deg"] = [bx, by], math.degrees(byaw)
+        return {"world": world, "map": where(map_layout, map_layout.vessel_home_W),
                 "belief": where(believed, vessel_W), "belief_error": self.belief_error(believed, vessel_W=vessel_W)}

@@ -195,7 +195,7 @@ def _views(ep: Episode, g: TagGroup) -> tuple[list[View], Outcome | None, float]
             continue
         views, spent = [], 0.0
         for k, X in enumerate(poses):
-            moved = ep.transit(X)  # in joint space: the next view 8 cm on is ≈ 1 s away, on a TCP line 2
+            moved = ep.move(X)  # in joint space (upright with a vessel): the next view 8 cm on is ≈ 1 s away, on a TCP line 2
             if not moved.success:
                 if k == 0:
                     failures.append(moved)
@@ -271,13 +271,16 @@ def localise_holder(ep: Episode) -> Outcome:
 
 
 def localise(ep: Episode) -> Outcome:
-    """Localise every fixture this step and the later ones work at that is not yet localised at this dock."""
+    """Localise every fixture this step and the later ones up to the next drive work at that is not yet localised
+    at this dock."""
     if not ep.task.perception.localise:
         return Outcome.ok("localisation off: the robot trusts the map", localised=0)
-    names = [s.name for s in ep.task.steps]
-    here = names.index(ep.step_name) if ep.step_name in names else 0
+    names, labels = [s.name for s in ep.task.steps], ep.task.labels
+    here = labels.index(ep.step_name) if ep.step_name in labels else 0
     wanted: list[str] = []
     for step in names[here:]:
+        if step == "drive" and step != names[here]:
+            break  # what is worked at after the next drive is looked at from where that drive ends
         for f in uses(step):
             if f not in wanted:
                 wanted.append(f)
@@ -304,7 +307,14 @@ def _return(ep: Episode, q0: np.ndarray) -> Outcome:
     """A look is a side trip: the arm goes back to where it was, so the step plans on as it would have."""
     if float(np.max(np.abs(ep.q_hold - q0))) < 1e-6:
         return Outcome.ok()
-    return ep.transit(q_goal=q0)
+    if not ep.vessel_in_hand:
+        return ep.transit(q_goal=q0)
+    X = np.eye(4)
+    X[:3, 3], X[:3, :3] = ep.kin.fk(q0)
+    back = ep.carry(X)  # with the vessel in hand, upright all the way back, if the upright slice joins them
+    if back.success or back.reason not in (Reason.IK_UNREACHABLE, Reason.NO_PLAN, Reason.INVALID_GOAL):
+        return back
+    return Outcome.ok(f"the step plans on from the look pose: no upright way back ({back.reason.value})")
 
 
 def find_vessel(ep: Episode) -> Outcome:

@@ -66,6 +66,10 @@ class Motions:
         self.plan_time += time.perf_counter() - t0
         return out
 
+    def move(self, X_goal: np.ndarray, *, check: CycleCheck | None = None) -> Outcome:
+        """To a goal pose through free space: an upright :meth:`carry` with the vessel in hand, else a :meth:`transit`."""
+        return self.carry(X_goal, check=check) if self.vessel_in_hand else self.transit(X_goal, check=check)
+
     def transit(self, X_goal: np.ndarray | None = None, *, q_goal: np.ndarray | None = None,
                 check: CycleCheck | None = None) -> Outcome:
         """Move to a goal pose (or joint goal) through free space: IK → RRT* → Ruckig → track (:meth:`resuming`)."""

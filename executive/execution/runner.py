@@ -125,9 +125,10 @@ def _steps(task: TaskSpec, trace: Trace) -> tuple[StepResult, ...]:
                                                             r.t_start, r.t_end, r.attempt, dict(r.outcome.metrics)))
     out = []
     for s in task.steps:
-        recs = by_step.get(s.name)
+        name = s.label
+        recs = by_step.get(name)
         if not recs:
-            out.append(StepResult(s.name, Reason.SKIPPED, "not reached", 0.0, 0.0, 0.0, 0, s.name))
+            out.append(StepResult(name, Reason.SKIPPED, "not reached", 0.0, 0.0, 0.0, 0, name))
             continue
         last = recs[-1]
         first_entered = next((r for r in recs if r.outcome.reason is not Reason.SKIPPED), last)
@@ -136,12 +137,12 @@ def _steps(task: TaskSpec, trace: Trace) -> tuple[StepResult, ...]:
         if last.outcome.reason not in (Reason.OK, Reason.SKIPPED) and last.origin != last.path:
             detail = f"{last.origin.split('/')[-1]}: {detail}"
         measured: dict[str, Any] = {}  # what the sub-states measured (grip forces, sash opening …), last attempt
-        for u in subs.get(s.name, ()):
-            if u.attempt == max(v.attempt for v in subs[s.name] if v.name == u.name):
+        for u in subs.get(name, ()):
+            if u.attempt == max(v.attempt for v in subs[name] if v.name == u.name):
                 measured.update({f"{u.name}.{k}": v for k, v in u.metrics.items()})
         measured.update(last.outcome.metrics)
-        out.append(StepResult(s.name, last.outcome.reason, detail, first_entered.t_start, last.t_end, 0.0, attempts,
-                              last.origin, measured, tuple(subs.get(s.name, ()))))
+        out.append(StepResult(name, last.outcome.reason, detail, first_entered.t_start, last.t_end, 0.0, attempts,
+                              last.origin, measured, tuple(subs.get(name, ()))))
     return tuple(out)
 
 

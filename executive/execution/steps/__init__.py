@@ -15,9 +15,10 @@ from executive.outcome import Outcome, Reason
 from executive.robot import FINGER_OPEN
 from executive.execution.episode import Episode
 from executive.execution.machine import Abort, Leaf, Retry, Sequence
+from executive.execution.steps.drive import drive_to
 from executive.execution.steps.sash import close_window, open_window
 from executive.execution.steps.vessel import grasp_vessel, place_in_holder, return_vessel
-from executive.task.spec import STEP_NAMES, PolicySpec, TaskSpec
+from executive.task.spec import DRIVE, STEP_NAMES, PolicySpec, TaskSpec
 
 __all__ = ["build_task", "STEP_BUILDERS", "Step"]
 
@@ -97,7 +98,8 @@ def _policy(p: PolicySpec):
 
 
 def build_task(task: TaskSpec) -> Sequence[Episode]:
-    """The task's state machine: a Sequence of steps in the file's order."""
-    steps = [Step(s.name, STEP_BUILDERS[s.name](task), policy=_policy(task.policy_for(s)), timeout=s.timeout)
-             for s in task.steps]
+    """The task's state machine: a Sequence of step instances in the file's order, each named by its label
+    (``pick``-style steps by their name, a drive as ``drive[<dock>]``)."""
+    steps = [Step(s.label, drive_to(task, s) if s.name == DRIVE else STEP_BUILDERS[s.name](task),
+                  policy=_policy(task.policy_for(s)), timeout=s.timeout) for s in task.steps]
     return Sequence("task", steps)

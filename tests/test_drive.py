@@ -1,0 +1,84 @@
+"""The drive step on the simulated cell: the Ridgeback carries the vessel between docks under the chosen controller,
+its odometry's error removed by a look, and its liquid kept in by limits derived from the slosh model."""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+from executive.execution.episode import Episode
+from executive.execution.machine import run
+from executive.execution.runner import run_task
+from executive.execution.steps import build_task
+from executive.motion.navigation import time_path
+from executive.outcome import Reason
+from executive.task.spec import load_task
+
+from conftest import DEFAULT_TASK
+
+AISLE = {"aisle": {"xy": [-0.8, 0.4], "yaw": 0.5}}
+
+
+@pytest.mark.slow
+def test_mbsmc_takes_the_vessel_to_another_dock_and_back_and_places_it_after_a_look():
+    # the base's odometry errs by 1 % (the default): the return leaves a docking error only the holder's look removes
+    task = load_task(DEFAULT_TASK).updated({"scene.docks": AISLE, "steps": [
+        "open_window", "grasp_vessel", {"drive": {"to": "aisle"}}, {"drive": {"to": "start"}}, "place_in_holder"]})
+    res = run_task(task, controller="mbsmc")
+    assert [s.name for s in res.steps] == ["open_window", "grasp_vessel", "drive[aisle]", "drive[start]",
+                                           "place_in_holder"]
+    assert res.success, [(s.name, s.reason, s.detail) for s in res.steps]
+    away = res.steps[2].metrics
+    assert away["navigate.docking_error_mm"] > 3.0  # 1 % of a 1.5 m drive, unseen by the robot
+    assert away["navigate.path_m"] > 1.0
+    look = res.steps[4].metrics
+    assert look["localise.holder.residual_holder_error_mm"] < 2.0  # the look put the holder back where it is
+
+
+def _full(freeboard: float):
+    """The default task's vessel filled to ``freeboard`` below the rim, the sash already open: grasp, then drive."""
+    task = load_task(DEFAULT_TASK)
+    v = task.scene.vessel
+    h = v.height - v.wall_thickness - freeboard
+    return task.updated({"scene.docks": {"aisle": {"xy": [-0.8, 0.0]}}, "scene.station.sash.initial_opening": 0.25,
+                         "scene.vessel.fill_height": h, "scene.vessel.fill_mass": v.fill_mass * h / v.fill_height,
+                         "steps": ["grasp_vessel", {"drive": {"to": "aisle"}}]})
+
+
+def _drive(task, monkeypatch, harder: float | None):
+    """Run the task on an episode; with ``harder``, the drive is timed at that many times the limits it derived."""
+    drive = sys.modules["executive.execution.steps.drive"]
+    derived = drive.slowed_until_safe
+    seen = {}
+
+    def timed(path, limits, slosh, held, **kw):
+        out, traj, lim = derived(path, limits, slosh, held, **kw)
+        seen["limits"] = lim
+        if harder is not None:
+            lim = lim.scaled(harder)
+            out, traj = time_path(path, lim, slosh.dt)
+        return out, traj, lim
+
+    monkeypatch.setattr(drive, "slowed_until_safe", timed)
+    ep = Episode(task)
+    try:
+        trace = run(build_task(task), ep, clock=ep.robot.time)
+    finally:
+        ep.close()
+    return {r.path: r.outcome for r in trace.records}, seen["limits"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("harder", [None, 2.0])
+def test_driving_a_nearly_full_vessel_keeps_it_in_at_the_derived_limits_and_spills_at_twice_them(monkeypatch, harder):
+    # 9 mm of freeboard: the slosh model, not the Ridgeback's 1 m/s², sets the limit; the judges' own slosh model on
+    # the world's vessel finds no spill at it, and the wave past the rim at twice it
+    out, limits = _drive(_full(0.009), monkeypatch, harder)
+    assert out["task/grasp_vessel"].success
+    assert limits.a_lin < 0.7  # the liquid binds, not the base
+    drove = out["task/drive[aisle]/navigate"]
+    if harder is None:
+        assert drove.success, drove.detail
+    else:
+        assert drove.reason is Reason.SPILL_RISK, drove
