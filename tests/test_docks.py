@@ -51,3 +51,35 @@ def test_a_bad_dock_or_drive_is_refused_in_one_line_naming_its_key_path(task, ch
 def test_every_shipped_task_keeps_its_paper_step_names(task):
     # the five-step loop is a recipe over one dock: its labels are its step names, as its reports always had them
     assert task.labels == tuple(s.name for s in task.steps)
+
+
+@pytest.mark.parametrize("steps, path, words", [
+    ([{"pick": {"from": "holder"}}], "steps[0]", "takes the vessel from the holder, but it is in the station"),
+    (["open_window", {"place": {"into": "holder"}}], "steps[1]", "needs the vessel in the gripper"),
+    (["open_window", {"pick": "station"}, {"place": "holder"}, "close_window", {"pick": "holder"},
+      {"place": "station"}], "steps[5]", "place[station] needs the sash open"),
+    ([{"pick": {"from": "cupboard"}}], "steps[0]", "station"),
+])
+def test_picks_and_places_follow_the_vessel_and_the_sash(task, steps, path, words):
+    # a recipe is checked as the vessel moves: taken only from where it is, put down only when held, through an open sash
+    msg = _refused(task, {"steps": steps})
+    assert f": {path}" in msg and words in msg, msg
+
+
+def test_the_paper_loop_as_picks_and_places_is_accepted_and_named_by_fixture(task):
+    t = task.updated({"steps": ["open_window", {"pick": {"from": "station"}}, {"place": {"into": "holder"}},
+                                {"pick": {"from": "holder"}}, {"place": {"into": "station"}}, "close_window"]})
+    assert t.labels == ("open_window", "pick[station]", "place[holder]", "pick[holder]", "place[station]",
+                        "close_window")
+
+
+def test_a_holder_on_another_bench_must_name_it_and_be_reachable_from_some_dock(task):
+    # the ECMS machine's bench across the lab: its holder is only reachable once the robot has driven there
+    far = {"scene.benches": {"ecms": {"center_xy": [1.03, -3.5], "size_xy": [0.7, 1.2], "height": 0.8}},
+           "scene.holder.xy": [0.82, -3.92], "scene.obstacles": {}}
+    assert "holder.bench" in _refused(task, {**far, "scene.holder.bench": "nowhere"})
+    assert "beyond the arm's" in _refused(task, {**far, "scene.holder.bench": "ecms"})
+    t = task.updated({**far, "scene.holder.bench": "ecms", "scene.docks": {"ecms": {"xy": [0.0, -3.5]}},
+                      "steps": ["open_window", "grasp_vessel", {"drive": "ecms"}, "place_in_holder"]})
+    assert t.scene.holder_bench().height == 0.8
+    assert "from where it starts" in _refused(t, {"steps": ["open_window", "grasp_vessel", "place_in_holder"]})

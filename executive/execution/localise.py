@@ -43,7 +43,7 @@ from executive.perception.vessel import find_vessel as fit_vessel
 from executive.robot import CAMERA_FRAME, TCP_FRAME
 from executive.sim.tags import Tag, holder_tags, station_tags
 
-__all__ = ["localise", "localise_station", "localise_holder", "find_vessel", "look_pose", "uses", "TagGroup",
+__all__ = ["localise", "localise_station", "localise_holder", "find_vessel", "look_pose", "TagGroup",
            "tag_groups", "look_sets", "vessel_looks", "fit_vessel_in", "fit_group"]
 
 STANDOFFS = (0.30, 0.36, 0.42, 0.26)  #: m; camera to tags, tried in order until the arm reaches one
@@ -59,10 +59,6 @@ VESSEL_LOOK = ((0.24, 0.13), (0.28, 0.16), (0.20, 0.10))  #: m; (back, up) from 
 SETTLE = 0.15  #: s; the arm holds this long at a look pose before the image (its tracking settles to µm)
 
 
-def uses(step: str) -> tuple[str, ...]:
-    """The fixtures a step works at."""
-    return {"open_window": ("station",), "close_window": ("station",), "grasp_vessel": ("station",),
-            "place_in_holder": ("holder",), "return_vessel": ("holder", "station")}.get(step, ())
 
 
 @dataclass(frozen=True, slots=True)
@@ -275,13 +271,13 @@ def localise(ep: Episode) -> Outcome:
     at this dock."""
     if not ep.task.perception.localise:
         return Outcome.ok("localisation off: the robot trusts the map", localised=0)
-    names, labels = [s.name for s in ep.task.steps], ep.task.labels
+    steps, labels = ep.task.steps, ep.task.labels
     here = labels.index(ep.step_name) if ep.step_name in labels else 0
     wanted: list[str] = []
-    for step in names[here:]:
-        if step == "drive" and step != names[here]:
+    for k, step in enumerate(steps[here:]):
+        if step.to is not None and k > 0:
             break  # what is worked at after the next drive is looked at from where that drive ends
-        for f in uses(step):
+        for f in step.fixtures:
             if f not in wanted:
                 wanted.append(f)
     wanted.sort(key=lambda f: f != "station")  # the station first: it corrects the base the rest is seen from

@@ -300,8 +300,7 @@ def _holder_urdf(spec: SceneSpec) -> str:
     return _static("holder", s, friction=0.6)
 
 
-def _bench_urdf(spec: SceneSpec) -> str:
-    b = spec.bench
+def _bench_urdf(b) -> str:
     return _static("bench", _box((b.size_xy[0], b.size_xy[1], b.height), (0, 0, -b.height / 2), rgba="0.55 0.42 0.30 1"))
 
 
@@ -342,27 +341,31 @@ def build_scene(spec: SceneSpec, out_dir: Path | None = None, *, root: Path | No
     out.mkdir(parents=True, exist_ok=True)
     docs = {
         "floor": _floor_urdf(),
-        "bench": _bench_urdf(spec),
+        "bench": _bench_urdf(spec.bench),
         "station": _station_urdf(spec),
         "holder": _holder_urdf(spec),
         "vessel": _vessel_urdf(spec),
     }
     docs.update({f"obstacle_{n}": _static(n, _box(o.size, (0, 0, 0), rgba="0.35 0.40 0.48 1")) for n, o in spec.obstacles.items()})
+    docs.update({f"bench_{n}": _bench_urdf(bb) for n, bb in spec.benches.items()})
     paths: dict[str, Path] = {}
     for name, text in docs.items():
         paths[name] = _write_if_changed(out / f"{name}.urdf", text)
     _write_if_changed(out / "vessel.obj", vessel_mesh(spec.vessel.radius, spec.vessel.height))
 
     st, b, r = spec.station, spec.bench, spec.robot
-    top = b.height
+    top, h_top = b.height, spec.holder_bench().height
     bodies = {
         "robot": Body("robot", ROBOT_URDF, (r.base_xy[0], r.base_xy[1], 0.0), r.base_yaw, True, mobile=spec.mobile),
         "floor": Body("floor", paths["floor"], (0.0, 0.0, 0.0), 0.0, True),
         "bench": Body("bench", paths["bench"], (b.center_xy[0], b.center_xy[1], top), 0.0, True),
         "station": Body("station", paths["station"], (st.front_xy[0], st.front_xy[1], top), st.yaw, True),
-        "holder": Body("holder", paths["holder"], (spec.holder.xy[0], spec.holder.xy[1], top), spec.holder.yaw, True),
+        "holder": Body("holder", paths["holder"], (spec.holder.xy[0], spec.holder.xy[1], h_top), spec.holder.yaw, True),
         "vessel": Body("vessel", paths["vessel"], (spec.vessel.xy[0], spec.vessel.xy[1], top + STATION_FLOOR), 0.0, False),
     }
+    for n, bb in spec.benches.items():
+        bodies[f"bench_{n}"] = Body(f"bench_{n}", paths[f"bench_{n}"], (bb.center_xy[0], bb.center_xy[1], bb.height),
+                                    0.0, True)
     for n, o in spec.obstacles.items():
         bodies[f"obstacle_{n}"] = Body(f"obstacle_{n}", paths[f"obstacle_{n}"], o.xyz, o.yaw, True, o.known)
 
@@ -374,7 +377,7 @@ def build_scene(spec: SceneSpec, out_dir: Path | None = None, *, root: Path | No
     p_S = np.array([x_front - sh.handle_standoff - sh.handle_depth / 2, 0.0, STATION_FLOOR + sh.handle_z])
     X_WH = np.eye(4)
     X_WH[:3, :3] = rotz(spec.holder.yaw)
-    X_WH[:3, 3] = (spec.holder.xy[0], spec.holder.xy[1], top)
+    X_WH[:3, 3] = (spec.holder.xy[0], spec.holder.xy[1], h_top)
     tags = tuple((t, "station", X_WS @ t.X_OT) for t in station_tags(spec)) + \
         tuple((t, "holder", X_WH @ t.X_OT) for t in holder_tags(spec))
     textures = {t.id: _tag_texture(out, t.id) for t, _, _ in tags}
@@ -386,7 +389,7 @@ def build_scene(spec: SceneSpec, out_dir: Path | None = None, *, root: Path | No
         handle_closed_W=X_WS[:3, :3] @ p_S + X_WS[:3, 3],
         handle_axis_W=X_WS[:3, 1].copy(),
         vessel_home_W=np.array(bodies["vessel"].xyz),
-        holder_seat_W=np.array((spec.holder.xy[0], spec.holder.xy[1], top + spec.holder.base_thickness)),
+        holder_seat_W=np.array((spec.holder.xy[0], spec.holder.xy[1], h_top + spec.holder.base_thickness)),
         spec=spec,
         tags=tags,
         tag_textures=textures,

@@ -11,12 +11,15 @@ naming both.
 Scene rules (:func:`check_scene`, run by ``SceneSpec``'s validator, paths below ``scene``):
 
 * supports: the vessel stands inside the station clear of its walls, on the bench; the
-  holder's whole plate (socket + 10 mm margin) lies on the bench;
+  holder's whole plate (socket + 10 mm margin) lies on its bench (``holder.bench``, one of
+  ``benches``, or the station's);
 * no overlaps among the holder, the station (enclosure, the sash and handle in front of it,
   up to the raised sash's top), the vessel, each obstacle and the Ridgeback (its box, 3-D);
   obstacles may overlap one another (a shelf made of several boxes);
 * the holder's socket rim stays below the finger pads at the grasp height;
-* the vessel's and the holder's grasp points lie within the arm's reach (TCP included);
+* the vessel's and the holder's grasp points lie within the arm's reach (TCP included) from
+  where the robot starts or from one of its docks; each dock's Ridgeback box, and each further
+  bench, overlaps nothing (the holder stands on its own bench);
 * no obstacle touches the robot at its home configuration (URDF collision shapes).
 
 Task rules (:func:`check_task`, run by ``TaskSpec``'s validator, paths from the task root):
@@ -28,7 +31,9 @@ Task rules (:func:`check_task`, run by ``TaskSpec``'s validator, paths from the 
   ``cartesian.window_opening``) not closed again since, or by ``initial_opening``; the station's
   ``opening_height`` must let it through too;
 * ``close_window`` needs a sash that is open: an earlier ``open_window`` or ``initial_opening`` > 0;
-* ``cartesian.window_opening`` ≤ the sash travel, and the handle within reach when a step moves it.
+* ``cartesian.window_opening`` ≤ the sash travel, and the handle within reach when a step moves it;
+* in a scene with docks, every step reaches what it works at from the dock it runs at (the last
+  drive's, or where the robot starts).
 """
 
 from __future__ import annotations
@@ -110,7 +115,7 @@ def _fmt_xy(xy: tuple[float, ...]) -> str:
 
 def _solids(scene: SceneSpec) -> dict[str, tuple[str, str, _Solid, str]]:
     """Every object that must not overlap: key → (key path, how messages name it, solid, its value as given)."""
-    top = scene.bench.height
+    top, h_top = scene.bench.height, scene.holder_bench().height
     st, sh, v, ho = scene.station, scene.station.sash, scene.vessel, scene.holder
     front = SASH_GAP + max(sh.glass_thickness, SASH_RAIL) + sh.handle_standoff + sh.handle_depth  # handle's front face
     station_top = top + max(st.height, STATION_FLOOR + sh.height + sh.travel)  # the raised sash's top
@@ -123,8 +128,8 @@ def _solids(scene: SceneSpec) -> dict[str, tuple[str, str, _Solid, str]]:
                                                     top + STATION_FLOOR + v.height), _fmt_xy(v.xy)),
         "holder": ("holder.xy", f"the holder ({2 * half * 1e3:.0f} mm plate)",
                    _Solid(_rect(*ho.xy, ho.yaw, -half, max(half, v.radius + ho.wall + TAG_PLATE_BACK),
-                                -max(half, TAG_PLATE_WIDTH / 2), max(half, TAG_PLATE_WIDTH / 2)), top,
-                          top + ho.base_thickness + ho.depth + TAG_PLATE_RISE), _fmt_xy(ho.xy)),
+                                -max(half, TAG_PLATE_WIDTH / 2), max(half, TAG_PLATE_WIDTH / 2)), h_top,
+                          h_top + ho.base_thickness + ho.depth + TAG_PLATE_RISE), _fmt_xy(ho.xy)),
         "station": ("station.front_xy", "the station (enclosure, sash and handle)",
                     _Solid(_rect(*st.front_xy, st.yaw, -front, st.depth, -st.width / 2, st.width / 2), top, station_top),
                     _fmt_xy(st.front_xy)),
@@ -135,6 +140,11 @@ def _solids(scene: SceneSpec) -> dict[str, tuple[str, str, _Solid, str]]:
                   _Solid(_rect(*b.center_xy, 0.0, -b.size_xy[0] / 2, b.size_xy[0] / 2, -b.size_xy[1] / 2,
                                b.size_xy[1] / 2), 0.0, top), _fmt_xy(b.center_xy)),
     }
+    for name, bb in scene.benches.items():
+        out[f"bench {name}"] = (f"benches.{name}.center_xy", f"bench '{name}'",
+                                _Solid(_rect(*bb.center_xy, 0.0, -bb.size_xy[0] / 2, bb.size_xy[0] / 2,
+                                             -bb.size_xy[1] / 2, bb.size_xy[1] / 2), 0.0, bb.height),
+                                _fmt_xy(bb.center_xy))
     for name, d in scene.docks.items():
         out[f"dock {name}"] = (f"docks.{name}.xy", f"the Ridgeback at dock '{name}'",
                                _Solid(_rect(*d.xy, d.yaw, c[0] - h[0], c[0] + h[0], c[1] - h[1], c[1] + h[1]),
@@ -160,21 +170,29 @@ def _supports(scene: SceneSpec) -> None:
                                    f"got {_fmt_xy(v.xy)}")
     if abs(v.xy[0] - b.center_xy[0]) > b.size_xy[0] / 2 or abs(v.xy[1] - b.center_xy[1]) > b.size_xy[1] / 2:
         raise Invalid("vessel.xy", f"must lie on the bench (the station's floor stands on it), got {_fmt_xy(v.xy)}")
+    if ho.bench is not None and ho.bench not in scene.benches:
+        raise Invalid("holder.bench", f"must name a bench of scene.benches ({', '.join(scene.benches) or 'none'}), "
+                                      f"got {ho.bench!r}")
+    hb, which = scene.holder_bench(), "the bench" if ho.bench is None else f"bench '{ho.bench}'"
     half = v.radius + ho.clearance + ho.wall + PLATE_MARGIN
-    over = _overhang(_rect(*ho.xy, ho.yaw, -half, half, -half, half), *b.center_xy, *b.size_xy)
+    over = _overhang(_rect(*ho.xy, ho.yaw, -half, half, -half, half), *hb.center_xy, *hb.size_xy)
     if over > TOLERANCE:
-        raise Invalid("holder.xy", f"the holder's {2 * half * 1e3:.0f} mm plate must lie on the bench, it overhangs "
-                                   f"the bench edge by {over * 1e3:.1f} mm, got {_fmt_xy(ho.xy)}")
+        raise Invalid("holder.xy", f"the holder's {2 * half * 1e3:.0f} mm plate must lie on {which}, it overhangs "
+                                   f"{which.replace('the bench', 'the bench edge')} by {over * 1e3:.1f} mm"
+                                   f"{'' if ho.bench is None else ' (its edge)'}, got {_fmt_xy(ho.xy)}")
 
 
 def _overlaps(scene: SceneSpec) -> None:
     """No two objects interpenetrate; the first of each pair (its key path) is the one reported."""
     solids = _solids(scene)
     obstacles = [k for k in solids if k.startswith("obstacle ")]
+    benches = [k for k in solids if k.startswith("bench ")]
     pairs = [("holder", "vessel"), ("holder", "station"), *(("holder", o) for o in obstacles),
              *((o, "vessel") for o in obstacles), *((o, "station") for o in obstacles),
              *((r, f) for r in ("robot", *(k for k in solids if k.startswith("dock ")))
-               for f in ("bench", "station", "holder", *obstacles))]
+               for f in ("bench", *benches, "station", "holder", *obstacles)),
+             *((b, f) for b in benches for f in ("bench", "station", "vessel", *benches) if f != b),
+             *(("holder", b) for b in benches if b != f"bench {scene.holder.bench}")]
     for a, b in pairs:
         (path, name_a, sa, got), (_, name_b, sb, _) = solids[a], solids[b]
         d = _depth(sa, sb)
@@ -209,10 +227,21 @@ def _docks(scene: SceneSpec) -> None:
 
 def _grasp_points(scene: SceneSpec) -> None:
     top, v, ho = scene.bench.height, scene.vessel, scene.holder
-    _reach(scene, "vessel.xy", "the vessel's grasp point", np.array([*v.xy, top + STATION_FLOOR + v.grasp_height]),
-           _fmt_xy(v.xy))
-    _reach(scene, "holder.xy", "the grasp point over the holder",
-           np.array([*ho.xy, top + ho.base_thickness + v.grasp_height]), _fmt_xy(ho.xy))
+    h_top = scene.holder_bench().height
+    for path, what, point, got in (
+            ("vessel.xy", "the vessel's grasp point", np.array([*v.xy, top + STATION_FLOOR + v.grasp_height]),
+             _fmt_xy(v.xy)),
+            ("holder.xy", "the grasp point over the holder", np.array([*ho.xy, h_top + ho.base_thickness +
+                                                                       v.grasp_height]), _fmt_xy(ho.xy))):
+        try:
+            _reach(scene, path, what, point, got)  # from where the robot starts …
+        except Invalid:
+            if not any(_within(scene, point, scene.dock_pose(d)) for d in scene.docks):  # … or from some dock
+                raise
+
+
+def _within(scene: SceneSpec, point: np.ndarray, base: tuple[float, float, float]) -> bool:
+    return float(np.linalg.norm(point - robot_geometry().shoulder(base[:2], base[2]))) <= REACH
 
 
 def _home_clear(scene: SceneSpec) -> None:
@@ -251,8 +280,17 @@ def _handle_W(scene: SceneSpec, opening: float) -> np.ndarray:
     return p + np.array([*st.front_xy, scene.bench.height])
 
 
+#: What each vessel step does, as (pick | place, fixture) operations in order.
+_VESSEL_OPS = {"grasp_vessel": (("pick", "station"),), "place_in_holder": (("place", "holder"),),
+               "return_vessel": (("pick", "holder"), ("place", "station"))}
+
+
+def _ops(step: Any) -> tuple[tuple[str, str], ...]:
+    return ((step.name, step.at),) if step.at is not None else _VESSEL_OPS.get(step.name, ())
+
+
 def _steps(task: TaskSpec) -> None:
-    scene, names = task.scene, [s.name for s in task.steps]
+    scene, names, labels = task.scene, [s.name for s in task.steps], list(task.labels)
     sh, v = scene.station.sash, scene.vessel
     needed = max(v.height, v.grasp_height + HANDE_RADIUS) + VESSEL_LIFT  # the lifted vessel's (or gripper's) top
     why = (f"the lifted vessel needs {needed * 1e3:.0f} mm (max of its {v.height} m height and the gripper's top, "
@@ -260,56 +298,65 @@ def _steps(task: TaskSpec) -> None:
     opening, opened_by = sh.initial_opening, "scene.station.sash.initial_opening"
     vessel = "station"  # where the vessel is: station | hand | holder
     dock = "start"  # where the base stands
+    shown = names if labels == names else labels
     for i, (name, step) in enumerate(zip(names, task.steps)):
-        at = f"steps[{i}]"
+        at, label = f"steps[{i}]", labels[i]
         if step.to is not None:
             dock = step.to
             continue
-        if dock != "start":
-            _reach_at(task, at, name, dock)
+        if task.scene.docks:  # without docks the scene's own rule has checked the one place the robot works from
+            _reach_at(task, at, step, dock)
         if name in _SASH_STEPS and vessel == "hand":
             raise Invalid(at, f"{name} needs empty fingers, but the vessel is still held after grasp_vessel "
-                              f"(place_in_holder comes first), got steps {names}")
-        if name in ("grasp_vessel", "return_vessel"):
-            if scene.station.opening_height <= needed:
-                raise Invalid("scene.station.opening_height", f"{name} passes the vessel through the station's "
-                                                               f"opening: {why}, got {scene.station.opening_height}")
-            if opening <= needed:
-                src = ("open_window raises the sash to cartesian.window_opening" if opened_by.startswith("cartesian")
-                       else "no open_window comes before it and the sash starts at scene.station.sash.initial_opening"
-                       if opened_by.startswith("scene") else "close_window comes before it")
-                raise Invalid(at, f"{name} needs the sash open: {src} = {opening} m, but {why}, got steps {names}")
-        if name == "place_in_holder" and vessel != "hand":
-            raise Invalid(at, f"place_in_holder needs the vessel in the gripper, but grasp_vessel does not come "
-                              f"before it, got steps {names}")
-        if name == "return_vessel" and vessel != "holder":
-            raise Invalid(at, f"return_vessel takes the vessel from the holder, but place_in_holder does not come "
-                              f"before it, got steps {names}")
+                              f"(place_in_holder comes first), got steps {shown}")
+        for op, fixture in _ops(step):
+            if fixture == "station":  # the vessel passes the station's opening
+                if scene.station.opening_height <= needed:
+                    raise Invalid("scene.station.opening_height", f"{label} passes the vessel through the "
+                                  f"station's opening: {why}, got {scene.station.opening_height}")
+                if opening <= needed:
+                    src = ("open_window raises the sash to cartesian.window_opening"
+                           if opened_by.startswith("cartesian") else
+                           "no open_window comes before it and the sash starts at scene.station.sash.initial_opening"
+                           if opened_by.startswith("scene") else "close_window comes before it")
+                    raise Invalid(at, f"{label} needs the sash open: {src} = {opening} m, but {why}, got steps "
+                                      f"{shown}")
+            if op == "place" and vessel != "hand":
+                raise Invalid(at, f"{label} needs the vessel in the gripper, but grasp_vessel does not come "
+                                  f"before it, got steps {shown}" if step.at is None else
+                              f"{label} needs the vessel in the gripper, but it is in the {vessel}, got steps {shown}")
+            if op == "pick" and vessel != fixture:
+                where = "in the gripper" if vessel == "hand" else f"in the {vessel}"
+                raise Invalid(at, f"return_vessel takes the vessel from the holder, but place_in_holder does not come "
+                                  f"before it, got steps {shown}" if name == "return_vessel" else
+                              f"{label} takes the vessel from the {fixture}, but it is {where}, got steps {shown}")
+            vessel = "hand" if op == "pick" else fixture
         if name == "close_window" and opening <= 0.0:
             raise Invalid(at, f"close_window needs an open sash: no open_window comes before it and "
-                              f"scene.station.sash.initial_opening is 0, got steps {names}")
+                              f"scene.station.sash.initial_opening is 0, got steps {shown}")
         if name == "open_window":
             opening, opened_by = task.cartesian.window_opening, "cartesian.window_opening"
         elif name == "close_window":
             opening, opened_by = 0.0, "close_window"
-        vessel = {"grasp_vessel": "hand", "place_in_holder": "holder", "return_vessel": "station"}.get(name, vessel)
 
 
-def _reach_at(task: TaskSpec, at: str, name: str, dock: str) -> None:
-    """A step after a drive works from that dock: what it touches must be within the arm's reach from there."""
-    scene, top = task.scene, task.scene.bench.height
+def _reach_at(task: TaskSpec, at: str, step: Any, dock: str) -> None:
+    """A step works from the dock it runs at: what it touches must be within the arm's reach from there."""
+    scene, top, h_top = task.scene, task.scene.bench.height, task.scene.holder_bench().height
     v, ho, sh = scene.vessel, scene.holder, scene.station.sash
-    pose, where = scene.dock_pose(dock), f" (from dock '{dock}')"
+    pose, where = scene.dock_pose(dock), f" (from dock '{dock}')" if dock != "start" else " (from where it starts)"
     points = []
-    if name in ("grasp_vessel", "return_vessel"):
+    fixtures = {f for _, f in _ops(step)}
+    if "station" in fixtures:
         points.append(("the vessel's grasp point", np.array([*v.xy, top + STATION_FLOOR + v.grasp_height])))
-    if name in ("place_in_holder", "return_vessel"):
-        points.append(("the grasp point over the holder", np.array([*ho.xy, top + ho.base_thickness + v.grasp_height])))
-    if name in _SASH_STEPS:
+    if "holder" in fixtures:
+        points.append(("the grasp point over the holder", np.array([*ho.xy, h_top + ho.base_thickness +
+                                                                    v.grasp_height])))
+    if step.name in _SASH_STEPS:
         for opening in sorted({sh.initial_opening, task.cartesian.window_opening, 0.0}):
             points.append((f"the sash handle raised {opening} m", _handle_W(scene, opening)))
     for what, point in points:
-        _reach(scene, at, f"{name}: {what}", point, f"steps {task.labels}", pose, where)
+        _reach(scene, at, f"{step.label}: {what}", point, f"steps {task.labels}", pose, where)
 
 
 def check_task(task: TaskSpec) -> None:
@@ -319,7 +366,7 @@ def check_task(task: TaskSpec) -> None:
         raise Invalid("cartesian.window_opening", f"must be ≤ the sash travel scene.station.sash.travel {travel} m, "
                                                   f"got {task.cartesian.window_opening}")
     _steps(task)
-    if any(s.name in _SASH_STEPS for s in task.steps):
+    if not task.scene.docks and any(s.name in _SASH_STEPS for s in task.steps):  # with docks: per step, above
         sh = task.scene.station.sash
         for opening in sorted({sh.initial_opening, task.cartesian.window_opening, 0.0}):
             try:

@@ -26,6 +26,7 @@ __all__ = [
     "HolderSpec",
     "BoxObstacleSpec",
     "DockSpec",
+    "BenchName",
     "DockName",
     "DOCK_PATTERN",
     "START_DOCK",
@@ -176,6 +177,10 @@ class VesselSpec(Frozen):
         return self.glass_mass + self.fill_mass
 
 
+#: A further bench's name: a plain identifier (it becomes a body, ``bench_<name>``).
+BenchName = Annotated[str, StringConstraints(pattern=r"^[A-Za-z][A-Za-z0-9_-]{0,63}$")]
+
+
 class HolderSpec(Frozen):
     """A socket that takes the vessel, standing on the bench at ``xy`` (world frame).
 
@@ -184,6 +189,8 @@ class HolderSpec(Frozen):
     """
 
     xy: Annotated[XY, _xy("socket centre on the bench")]
+    bench: BenchName | None = Field(None, description="the bench it stands on: a name in scene.benches; unset: "
+                                                      "scene.bench, the station's")
     yaw: Annotated[float, span(-TWO_PI, TWO_PI, "rad", "the holder's turn about the vertical: its tag plate stands "
                                "on its +x side, facing −x", "one turn either way covers every orientation")] = 0.0
     clearance: Annotated[float, _m(MIN_CLEARANCE, 0.02, "radial clearance between vessel and socket wall",
@@ -289,6 +296,12 @@ def _obstacles_schema(schema: dict) -> None:
     schema["additionalProperties"] = False
 
 
+def _benches_schema(schema: dict) -> None:
+    schema.pop("maxLength", None)
+    schema["maxProperties"] = 8
+    schema["additionalProperties"] = False
+
+
 def _docks_schema(schema: dict) -> None:
     schema.pop("maxLength", None)
     schema["maxProperties"] = 16
@@ -299,6 +312,11 @@ class SceneSpec(Frozen):
     """Everything physical in the lab cell."""
 
     bench: BenchSpec
+    benches: Annotated[ReadOnly[dict[BenchName, BenchSpec]],
+                       Field(default_factory=FrozenMap, max_length=8,
+                             description="further benches by name (at most 8): another instrument's, across the lab; "
+                                         "the holder may stand on one (holder.bench)",
+                             json_schema_extra=_benches_schema)]
     station: StationSpec
     vessel: VesselSpec
     holder: HolderSpec
@@ -318,6 +336,10 @@ class SceneSpec(Frozen):
     def mobile(self) -> bool:
         """Whether the base drives (a scene with docks): the simulator then gives it planar joints."""
         return bool(self.docks)
+
+    def holder_bench(self) -> BenchSpec:
+        """The bench the holder stands on."""
+        return self.bench if self.holder.bench is None else self.benches[self.holder.bench]
 
     def dock_pose(self, name: str) -> tuple[float, float, float]:
         """(x, y, yaw) of dock ``name`` in the map (``start``: the robot's starting pose)."""

@@ -29,13 +29,17 @@ from executive.task.scene import DOCK_PATTERN, START_DOCK, DockName, SceneSpec, 
 from executive.task.types import Frozen, FrozenMap, Invalid, ReadOnly, span
 from executive.task.variation import KeyPath, Value, VariationSpec, check_variation
 
-__all__ = ["STEP_NAMES", "DRIVE", "StepName", "PolicySpec", "StepSpec", "SafetySpec", "TaskSpec", "load_task"]
+__all__ = ["STEP_NAMES", "DRIVE", "PICK", "PLACE", "StepName", "PolicySpec", "StepSpec", "SafetySpec", "TaskSpec", "load_task"]
 
 #: The steps an executive knows, in the paper's loop order: the one list of step names.
 STEP_NAMES: tuple[str, ...] = ("open_window", "grasp_vessel", "place_in_holder", "return_vessel", "close_window")
-#: The parametrised step that moves the base: ``{drive: {to: <dock>}}``; the one step a task may repeat.
-DRIVE = "drive"
-StepName = Literal[(*STEP_NAMES, DRIVE)]  # type: ignore[valid-type]  # a Literal of the tuple's strings
+#: The parametrised steps, which a task may repeat: the base's ``{drive: {to: <dock>}}``, and the vessel's
+#: ``{pick: {from: station | holder}}`` and ``{place: {into: holder | station}}`` (the paper's grasp_vessel is
+#: pick from the station, place_in_holder place into the holder, return_vessel pick from the holder and place into
+#: the station, in one step).
+DRIVE, PICK, PLACE = "drive", "pick", "place"
+_PARAMETRISED = {DRIVE: ("to", "to"), PICK: ("from", "at"), PLACE: ("into", "at")}  #: YAML key, field
+StepName = Literal[(*STEP_NAMES, DRIVE, PICK, PLACE)]  # type: ignore[valid-type]  # a Literal of the tuple's strings
 MAX_STEPS = 64  #: a recipe's steps; the paper's loop has five, a day's workflow a few dozen
 
 
@@ -86,6 +90,8 @@ class StepSpec(Frozen):
     name: StepName = Field(description=f"the step: one of {', '.join((*STEP_NAMES, DRIVE))}")
     to: DockName | None = Field(None, description="drive only: the dock to drive to (a name in scene.docks, or "
                                                   "'start')")
+    at: Literal["station", "holder"] | None = Field(None, description="pick and place only: the fixture the vessel "
+                                                                      "is taken from (pick) or put into (place)")
     on_failure: PolicySpec | None = Field(None, description="overrides the task's failure_policy for this step")
     timeout: Annotated[float, span(0, 3600, "s", "simulated time the step may take",
                                    "a step takes 5–40 s; an hour is surely a mistake", lo_open=True)] = 90.0
@@ -96,20 +102,25 @@ class StepSpec(Frozen):
     def _bare_name(cls, v: Any) -> Any:
         if isinstance(v, str):
             return {"name": v}
-        if isinstance(v, dict) and DRIVE in v:
-            if len(v) != 1:
-                extra = sorted(k for k in v if k != DRIVE)
-                raise Invalid(extra[0], f"a drive step is {{drive: {{to: <dock>}}}} alone, got keys {sorted(v)}")
-            body = v[DRIVE]
-            if isinstance(body, str):
-                return {"name": DRIVE, "to": body}
-            if not isinstance(body, dict):
-                raise Invalid(DRIVE, f"must be {{to: <dock>}}, got {str(body)[:80]!r}")
-            extra = [k for k in body if k not in ("to", "on_failure", "timeout")]
-            if extra:
-                raise Invalid(f"{DRIVE}.{str(extra[0])[:64]}", "unknown key, expected one of: to, on_failure, timeout")
-            return {"name": DRIVE, **body}
-        return v
+        kind = next((k for k in _PARAMETRISED if isinstance(v, dict) and k in v), None)
+        if kind is None:
+            return v
+        key, field = _PARAMETRISED[kind]
+        if len(v) != 1:
+            extra = sorted(str(k) for k in v if k != kind)
+            raise Invalid(extra[0], f"a {kind} step is {{{kind}: {{{key}: …}}}} alone, got keys {sorted(map(str, v))}")
+        body = v[kind]
+        if isinstance(body, str):
+            return {"name": kind, field: body}
+        if not isinstance(body, dict):
+            raise Invalid(kind, f"must be {{{key}: …}}, got {str(body)[:80]!r}")
+        extra = [k for k in body if k not in (key, "on_failure", "timeout")]
+        if extra:
+            raise Invalid(f"{kind}.{str(extra[0])[:64]}", f"unknown key, expected one of: {key}, on_failure, timeout")
+        out = {"name": kind, **{k: b for k, b in body.items() if k != key}}
+        if key in body:
+            out[field] = body[key]
+        return out
 
     @model_validator(mode="after")
     def _to(self) -> Self:
@@ -118,26 +129,50 @@ class StepSpec(Frozen):
         if self.name != DRIVE and self.to is not None:
             raise Invalid("to", f"only a drive goes somewhere; {self.name} works where the robot stands, got "
                                 f"{self.to!r}")
+        if self.name in (PICK, PLACE) and self.at is None:
+            key = _PARAMETRISED[self.name][0]
+            raise Invalid(key, f"a {self.name} needs the fixture: {{{self.name}: {{{key}: station | holder}}}}")
+        if self.name not in (PICK, PLACE) and self.at is not None:
+            raise Invalid("at", f"only a pick or a place names a fixture; {self.name} has its own, got {self.at!r}")
         return self
 
     @property
+    def fixtures(self) -> tuple[str, ...]:
+        """The fixtures the step works at (``station``, ``holder``): where it looks before it works."""
+        if self.at is not None:
+            return (self.at,)
+        return {"open_window": ("station",), "close_window": ("station",), "grasp_vessel": ("station",),
+                "place_in_holder": ("holder",), "return_vessel": ("holder", "station")}.get(self.name, ())
+
+    @property
     def label(self) -> str:
-        """The step instance's name in the machine and the report: the step's name, ``drive[<dock>]`` for a
-        drive (``drive[<dock>]#2`` for the second drive to the same dock)."""
-        return self._label or (self.name if self.to is None else f"{self.name}[{self.to}]")
+        """The step instance's name in the machine and the report: the step's name; ``drive[<dock>]``,
+        ``pick[<fixture>]``, ``place[<fixture>]`` for the parametrised ones (``drive[<dock>]#2`` the second
+        time the same)."""
+        arg = self.to if self.to is not None else self.at
+        return self._label or (self.name if arg is None else f"{self.name}[{arg}]")
 
     @classmethod
     def __get_pydantic_json_schema__(cls, core_schema: Any, handler: Any) -> dict[str, Any]:
         full = handler(core_schema)
         props = full.get("properties", {})
-        dock = {"type": "string", "pattern": DOCK_PATTERN, "description": "the dock to drive to (a name in "
-                                                                         "scene.docks, or 'start')"}
-        body = {"type": "object", "additionalProperties": False, "required": ["to"],
-                "properties": {"to": dock, **{k: props[k] for k in ("on_failure", "timeout") if k in props}}}
-        drive = {"type": "object", "properties": {DRIVE: {"anyOf": [dock, body]}}, "required": [DRIVE],
-                 "additionalProperties": False}
-        return {"anyOf": [{"enum": list(STEP_NAMES)}, drive, full],
-                "description": "a step name, {drive: {to: <dock>}}, or {name, to, on_failure, timeout}"}
+        rest = {k: props[k] for k in ("on_failure", "timeout") if k in props}
+        params = {
+            DRIVE: {"type": "string", "pattern": DOCK_PATTERN,
+                    "description": "the dock to drive to (a name in scene.docks, or 'start')"},
+            PICK: {"enum": ["station", "holder"], "description": "the fixture the vessel is taken from"},
+            PLACE: {"enum": ["holder", "station"], "description": "the fixture the vessel is put into"},
+        }
+        forms = []
+        for kind, arg in params.items():
+            key = _PARAMETRISED[kind][0]
+            body = {"type": "object", "additionalProperties": False, "required": [key],
+                    "properties": {key: arg, **rest}}
+            forms.append({"type": "object", "properties": {kind: {"anyOf": [arg, body]}}, "required": [kind],
+                          "additionalProperties": False})
+        return {"anyOf": [{"enum": list(STEP_NAMES)}, *forms, full],
+                "description": "a step name; {drive: {to: <dock>}}, {pick: {from: <fixture>}}, "
+                               "{place: {into: <fixture>}}; or {name, to, at, on_failure, timeout}"}
 
 
 class SafetySpec(Frozen):
@@ -218,18 +253,19 @@ class TaskSpec(Frozen):
     @model_validator(mode="after")
     def _steps(self) -> Self:
         names = [s.name for s in self.steps]
-        dup = sorted({n for n in names if names.count(n) > 1 and n != DRIVE})
+        dup = sorted({n for n in names if names.count(n) > 1 and n not in _PARAMETRISED})
         if dup:
             raise Invalid("steps", f"each step may appear once, repeated: {', '.join(dup)}, got {names} (only a "
                                   f"drive may repeat)")
         seen: dict[str, int] = {}
         for i, st in enumerate(self.steps):
-            if st.to is not None:
-                if st.to != START_DOCK and st.to not in self.scene.docks:
-                    known = ", ".join([START_DOCK, *self.scene.docks])
-                    raise Invalid(f"steps[{i}].drive.to", f"must name a dock of scene.docks or '{START_DOCK}' "
-                                                          f"({known}), got {st.to!r}")
-                base = f"{st.name}[{st.to}]"
+            if st.to is not None and st.to != START_DOCK and st.to not in self.scene.docks:
+                known = ", ".join([START_DOCK, *self.scene.docks])
+                raise Invalid(f"steps[{i}].drive.to", f"must name a dock of scene.docks or '{START_DOCK}' "
+                                                      f"({known}), got {st.to!r}")
+            if st.name in _PARAMETRISED:
+                st._label = ""
+                base = st.label
                 seen[base] = seen.get(base, 0) + 1
                 st._label = base if seen[base] == 1 else f"{base}#{seen[base]}"
         if self.plant.payload_mass > 0:

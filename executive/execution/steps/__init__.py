@@ -17,8 +17,9 @@ from executive.execution.episode import Episode
 from executive.execution.machine import Abort, Leaf, Retry, Sequence
 from executive.execution.steps.drive import drive_to
 from executive.execution.steps.sash import close_window, open_window
-from executive.execution.steps.vessel import grasp_vessel, place_in_holder, return_vessel
-from executive.task.spec import DRIVE, STEP_NAMES, PolicySpec, TaskSpec
+from executive.execution.steps.vessel import (grasp_vessel, pick_from_holder, place_in_holder, place_in_station,
+                                             return_vessel)
+from executive.task.spec import DRIVE, PICK, PLACE, STEP_NAMES, PolicySpec, StepSpec, TaskSpec
 
 __all__ = ["build_task", "STEP_BUILDERS", "Step"]
 
@@ -100,6 +101,20 @@ def _policy(p: PolicySpec):
 def build_task(task: TaskSpec) -> Sequence[Episode]:
     """The task's state machine: a Sequence of step instances in the file's order, each named by its label
     (``pick``-style steps by their name, a drive as ``drive[<dock>]``)."""
-    steps = [Step(s.label, drive_to(task, s) if s.name == DRIVE else STEP_BUILDERS[s.name](task),
-                  policy=_policy(task.policy_for(s)), timeout=s.timeout) for s in task.steps]
+    steps = [Step(s.label, _children(task, s), policy=_policy(task.policy_for(s)), timeout=s.timeout)
+             for s in task.steps]
     return Sequence("task", steps)
+
+
+#: ``pick`` and ``place`` by fixture: the paper's vessel steps, or their halves (``return_vessel`` is both)
+_BY_FIXTURE: dict[tuple[str, str], Callable[[TaskSpec], list[Leaf]]] = {
+    (PICK, "station"): grasp_vessel, (PLACE, "holder"): place_in_holder,
+    (PICK, "holder"): pick_from_holder, (PLACE, "station"): place_in_station}
+
+
+def _children(task: TaskSpec, s: StepSpec) -> list[Leaf]:
+    if s.name == DRIVE:
+        return drive_to(task, s)
+    if s.at is not None:
+        return _BY_FIXTURE[s.name, s.at](task)
+    return STEP_BUILDERS[s.name](task)

@@ -166,7 +166,8 @@ def place_in_holder(task: TaskSpec) -> list[Leaf]:
     ]
 
 
-def return_vessel(task: TaskSpec) -> list[Leaf]:
+def pick_from_holder(task: TaskSpec) -> list[Leaf]:
+    """``pick[holder]``: take the vessel from the holder and lift it clear of the socket."""
     near = tuple(VESSEL_NEAR)
     return [
         Do("localise", localise),
@@ -176,6 +177,14 @@ def return_vessel(task: TaskSpec) -> list[Leaf]:
         Do("close_on_vessel", grip_vessel),
         Do("lift_from_holder", lambda ep: ep.line(holder(ep).X_lift, check=grasp_lost, collision_check=False,
                                                   expect=IN_HOLDER)),
+    ]
+
+
+def place_in_station(task: TaskSpec) -> list[Leaf]:
+    """``place[station]``: carry the held vessel into the station and set it down where it stood."""
+    near = tuple(VESSEL_NEAR)
+    return [
+        Do("localise", localise),
         Do("carry_to_station", lambda ep: ep.carry(_held_at(ep, station(ep), station(ep).X_carry),
                                                    check=grasp_lost)),
         Do("insert_vessel", lambda ep: ep.line(_held_at(ep, station(ep), station(ep).X_lift), check=grasp_lost)),
@@ -184,3 +193,8 @@ def return_vessel(task: TaskSpec) -> list[Leaf]:
         Do("retreat_from_vessel", lambda ep: ep.line(station(ep).X_pre, allowed=near)),
         Do("verify_returned", verify_returned),
     ]
+
+
+def return_vessel(task: TaskSpec) -> list[Leaf]:
+    """The paper's return: ``pick[holder]`` and ``place[station]`` in one step (one look, on arrival)."""
+    return [*pick_from_holder(task), *place_in_station(task)[1:]]
