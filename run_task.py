@@ -178,7 +178,7 @@ def variation_summary(task: Any) -> str:
 
 def check_summary(task: Any, controller: str) -> str:
     """``--check``'s one line: steps, controller, seed, the variation's factors."""
-    names = [s.name for s in task.steps]
+    names = list(task.labels)
     return (f"{task.source}: ok · {len(names)} step{'s' if len(names) != 1 else ''} ({', '.join(names)}) · "
             f"controller {controller} · seed {task.seed} · {variation_summary(task)}")
 

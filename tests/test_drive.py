@@ -82,3 +82,34 @@ def test_driving_a_nearly_full_vessel_keeps_it_in_at_the_derived_limits_and_spil
         assert drove.success, drove.detail
     else:
         assert drove.reason is Reason.SPILL_RISK, drove
+
+
+def test_a_look_that_spills_the_held_vessel_ends_the_look_with_the_spill(monkeypatch):
+    # after a drive the robot looks with the vessel in hand: a move that spilled it is the verdict, not a reason to try
+    # the next look pose (and then report not_localised)
+    import numpy as np
+
+    from executive.execution import localise as L
+    from executive.outcome import Outcome
+
+    class Robot:
+        def time(self):
+            return 0.0
+
+    class Ep:
+        task = load_task(DEFAULT_TASK)
+        robot = Robot()
+        moves = 0
+
+        def reach(self, X):
+            return Outcome.ok()
+
+        def move(self, X):
+            Ep.moves += 1
+            return Outcome.fail(Reason.SPILL_RISK, "the liquid reaches the rim")
+
+    group = L.TagGroup("holder", {}, np.eye(4), np.zeros(3), np.array([-1.0, 0.0, 0.0]), (0.1,), (0.3,))
+    monkeypatch.setattr(L, "tag_groups", lambda ep, fixture: [group, group])
+    monkeypatch.setattr(L, "look_sets", lambda ep, g: [[np.eye(4)], [np.eye(4)]])
+    out = L.localise_holder(Ep())
+    assert out.reason is Reason.SPILL_RISK and Ep.moves == 1

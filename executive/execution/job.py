@@ -109,7 +109,7 @@ def record_of(job: EpisodeJob, result: RunResult, *, wall_s: float, pulses: Sequ
 
 def crashed_record(job: EpisodeJob, detail: str, *, wall_s: float = 0.0) -> EpisodeRecord:
     """The record of an episode whose worker died: its first step ``worker_crashed``, the rest skipped."""
-    names = [s.name for s in job.task.steps]
+    names = job.task.labels
     steps = tuple(StepRecord(n, Reason.WORKER_CRASHED.value if i == 0 else Reason.SKIPPED.value,
                              detail if i == 0 else "not reached") for i, n in enumerate(names))
     return EpisodeRecord(index=job.index, controller=job.controller, gains=job.gains, seed=job.task.seed,

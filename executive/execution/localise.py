@@ -56,6 +56,8 @@ HOLDER_STANDOFFS = (0.20, 0.24, 0.17)  #: m; … and in front of them
 HOLDER_LEVEL = (0.09, 0.06, 0.12)  #: m; … above them with the vessel in the fingers: the view stays level
 INSIDE_LEVEL = (0.0, 0.05)  #: m; … and level with (or a little above) the back wall's, seen through the opening
 VESSEL_LOOK = ((0.24, 0.13), (0.28, 0.16), (0.20, 0.10))  #: m; (back, up) from the vessel's centre for its look
+#: What a look's move may do to a held vessel that ends the look: no other look pose undoes it.
+HARM = (Reason.SPILL_RISK, Reason.GLASS_OVERLOAD, Reason.GRASP_LOST)
 SETTLE = 0.15  #: s; the arm holds this long at a look pose before the image (its tracking settles to µm)
 
 
@@ -192,6 +194,8 @@ def _views(ep: Episode, g: TagGroup) -> tuple[list[View], Outcome | None, float]
         views, spent = [], 0.0
         for k, X in enumerate(poses):
             moved = ep.move(X)  # in joint space (upright with a vessel): the next view 8 cm on is ≈ 1 s away, on a TCP line 2
+            if moved.reason in HARM:  # what happened to the held vessel on the way is the step's verdict
+                return [], moved, 0.0
             if not moved.success:
                 if k == 0:
                     failures.append(moved)
@@ -223,6 +227,8 @@ def _localise_fixture(ep: Episode, fixture: str) -> Outcome:
     last: Outcome | None = None
     for g in groups:
         views, failure, spent = _views(ep, g)
+        if failure is not None and failure.reason in HARM:
+            return failure
         if failure is not None:
             last = failure
             continue
