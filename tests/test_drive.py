@@ -17,23 +17,21 @@ from executive.task.spec import load_task
 
 from conftest import DEFAULT_TASK
 
-AISLE = {"aisle": {"xy": [-0.8, 0.4], "yaw": 0.5}}
+ECMS = DEFAULT_TASK.parent / "ecms_transfer.yaml"
 
 
 @pytest.mark.slow
-def test_mbsmc_takes_the_vessel_to_another_dock_and_back_and_places_it_after_a_look():
-    # the base's odometry errs by 1 % (the default): the return leaves a docking error only the holder's look removes
-    task = load_task(DEFAULT_TASK).updated({"scene.docks": AISLE, "steps": [
-        "open_window", "grasp_vessel", {"drive": {"to": "aisle"}}, {"drive": {"to": "start"}}, "place_in_holder"]})
-    res = run_task(task, controller="mbsmc")
-    assert [s.name for s in res.steps] == ["open_window", "grasp_vessel", "drive[aisle]", "drive[start]",
-                                           "place_in_holder"]
+def test_mbsmc_completes_the_ecms_transfer_and_its_looks_remove_the_docking_error():
+    # the shipped transfer across the lab, nominal: the odometry errs by 1 % (the default), so the 3.5 m drive ends
+    # centimetres from where the robot believes, unseen, until the holder's look puts the holder back where it is
+    res = run_task(load_task(ECMS), controller="mbsmc")
+    assert [s.name for s in res.steps] == ["open_window", "pick[station]", "drive[ecms]", "place[holder]",
+                                           "pick[holder]", "drive[start]", "place[station]", "close_window"]
     assert res.success, [(s.name, s.reason, s.detail) for s in res.steps]
-    away = res.steps[2].metrics
-    assert away["navigate.docking_error_mm"] > 3.0  # 1 % of a 1.5 m drive, unseen by the robot
-    assert away["navigate.path_m"] > 1.0
-    look = res.steps[4].metrics
-    assert look["localise.holder.residual_holder_error_mm"] < 2.0  # the look put the holder back where it is
+    away, there = res.steps[2].metrics, res.steps[3].metrics
+    assert away["navigate.path_m"] > 3.5 and away["navigate.docking_error_mm"] > 20.0  # ≈ 1 % of 3.5 m
+    assert there["localise.holder.correction_mm"] > 20.0  # the look found the docking error …
+    assert there["localise.holder.residual_holder_error_mm"] < 2.0  # … and removed it
 
 
 def _full(freeboard: float):

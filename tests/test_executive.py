@@ -32,8 +32,9 @@ def _task(**updates) -> TaskSpec:
     return TaskSpec.model_validate_json(json.dumps(merge(doc, updates)), strict=True)
 
 
-#: every shipped task but the default, which runs as shipped in the seed-7 regression run below (same task, same seed)
-TASKS = sorted(p for p in DEFAULT_TASK.parent.glob("*.yaml") if p != DEFAULT_TASK)
+#: every shipped task but the default, which runs as shipped in the seed-7 regression run below (same task, same seed),
+#: and the transfer across the lab, which tests/test_drive.py runs as shipped with its own checks
+TASKS = sorted(p for p in DEFAULT_TASK.parent.glob("*.yaml") if p.name not in (DEFAULT_TASK.name, "ecms_transfer.yaml"))
 
 
 @pytest.mark.parametrize("path", TASKS, ids=[p.stem for p in TASKS])
