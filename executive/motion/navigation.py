@@ -34,6 +34,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from executive.motion.planner import seed_ompl
 from executive.motion.smoothing import profile
 from executive.outcome import Outcome, Reason
 
@@ -206,17 +207,6 @@ def pose_clear(pose: Pose, shape: Shape, obstacles: Sequence[Rect], padding: flo
     return float(_Floor(shape, obstacles, padding).clearance(np.asarray(pose, float))[0])
 
 
-def _seed_ompl(seed: int) -> None:
-    """Re-seed OMPL's process-wide seed generator, as :mod:`executive.motion.planner` does (every OMPL RNG made
-    afterwards draws its seed from it; OMPL rejects 0, hence ``+ 1``; "already started" is silenced: intended)."""
-    level = ou.getLogLevel()
-    ou.setLogLevel(ou.LOG_NONE)
-    try:
-        ou.RNG.setSeed(int(seed) % (2**31 - 2) + 1)
-    finally:
-        ou.setLogLevel(level)
-
-
 class _SegmentValidator(ob.MotionValidator):
     """OMPL motion validator: :meth:`_Floor.segment_ok` on the SE(2) states' straight segment."""
 
@@ -260,7 +250,7 @@ def plan_path(start: Pose, goal: Pose, shape: Shape, obstacles: Sequence[Rect], 
     if floor.segment_ok(xs, xg):
         return Outcome.ok(f"straight, {_length(ends):.2f} m", straight=1, iterations=0, checks=1, waypoints=2,
                           length_m=_length(ends), plan_time_s=time.perf_counter() - t0), ends
-    _seed_ompl(seed)
+    seed_ompl(seed)
     space = ob.SE2StateSpace()
     rb = ob.RealVectorBounds(2)
     rb.setLow(0, xmin), rb.setHigh(0, xmax), rb.setLow(1, ymin), rb.setHigh(1, ymax)

@@ -58,12 +58,12 @@ from executive.motion.collision import CollisionChecker
 from executive.outcome import Outcome, Reason
 from executive.task.motion import PlanningConfig
 
-__all__ = ["AffineChart", "Planner", "path_length", "rrt_star"]
+__all__ = ["AffineChart", "Planner", "path_length", "rrt_star", "seed_ompl"]
 
 ou.setLogLevel(ou.LOG_WARN)
 
 
-def _seed_ompl(seed: int) -> None:
+def seed_ompl(seed: int) -> None:
     """Re-seed OMPL's seed generator (process-wide); every OMPL RNG created afterwards draws
     its seed from it. OMPL rejects 0, hence ``+ 1``; its "already started" error is
     silenced: the re-seed is intended."""
@@ -207,7 +207,7 @@ def rrt_star(checker: CollisionChecker, cfg: PlanningConfig, q_start: np.ndarray
     qs, qg = np.asarray(q_start, dtype=float), np.asarray(q_goal, dtype=float)
     k = 6 if chart is None else chart.dim
     xs, xg = (qs, qg) if chart is None else (chart.to_x(qs), chart.to_x(qg))
-    _seed_ompl(seed)
+    seed_ompl(seed)
     space = ob.RealVectorStateSpace(k)
     bounds = ob.RealVectorBounds(k)
     for i in range(k):
