@@ -9,6 +9,7 @@ import math
 from itertools import pairwise
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from conftest import scene_spec
@@ -164,6 +165,30 @@ def test_reaching_the_wall_clock_safety_limit_is_no_plan(cell):
     cfg = PlanningConfig(time_limit=1e-4)
     out, path = UprightPlanner(cell["checker"], cell["arm"], planning=cfg).plan_path(cell["q_station"], cell["X_holder"])
     assert path is None and out.reason == "no_plan" and "safety limit" in out.detail
+
+
+def test_an_upright_goal_is_met_to_the_slice_own_tilt(cell):
+    """A start whose wrist-2 axis leans w and whose vessel leans b from it (as a grasp under load leaves it) yaws
+    about that leaning axis on its slice: the vessel's tilt there spans [|w − b|, w + b], within the bound t + 2·w;
+    and an upright goal a turn of the base away is accepted to that tilt, which no upright carry could remove."""
+    q = cell["q_station"].copy()
+    q[1] += math.radians(0.14)  # the wrist-2 axis leans 0.14°
+    q[5] += math.radians(0.14)  # the vessel leans 0.14° from it
+    up = UprightPlanner(cell["checker"], cell["arm"])
+    out, chart = up.slice_through(q)
+    assert chart is not None, out.detail
+    arm = cell["arm"]
+    w_axis = pin.computeJointJacobians(arm.model, arm.model.createData(), q)[3:, 4]
+    b = math.acos(min(1.0, abs(float(w_axis @ (arm.fk(q)[1] @ up.axis_T))) / float(np.linalg.norm(w_axis))))
+    w = up.wrist_tilt(q)
+    tilts = [_tilt(arm, up.axis_T, chart.to_q(np.array([a, 0.0, 0.0, c])))
+             for a in np.linspace(-1.0, 1.0, 5) for c in np.linspace(-math.pi, math.pi, 73)]
+    assert max(tilts) <= up.slice_tilt(q) + 1e-9
+    assert max(tilts) == pytest.approx(w + b, abs=math.radians(0.005))
+    assert min(tilts) == pytest.approx(abs(w - b), abs=math.radians(0.005))
+    out, qg = up.snap(chart, cell["X_holder"], q_hint=cell["q_holder"])
+    assert qg is not None, out.detail
+    assert out.metrics["goal_orientation_error_rad"] > IKConfig().orientation_tol  # the IK's tolerance alone refuses it
 
 
 def test_a_timed_carry_beyond_the_tilt_bound_is_trajectory_invalid(cell):

@@ -129,6 +129,21 @@ class UprightPlanner:
         """Angle between the vessel's axis and world up at ``q`` (rad)."""
         return math.acos(max(-1.0, min(1.0, float((self._fk(q).rotation @ self.axis_T)[2]))))
 
+    def wrist_tilt(self, q: np.ndarray) -> float:
+        """Angle between the wrist-2 axis (either way up) and world up at ``q`` (rad)."""
+        w = pin.computeJointJacobians(self._m, self._d, np.asarray(q, dtype=float))[3:, 4]
+        return math.acos(min(1.0, abs(float(w[2])) / float(np.linalg.norm(w))))
+
+    def slice_tilt(self, q: np.ndarray) -> float:
+        """The largest vessel tilt anywhere on the upright slice through ``q`` (rad): t + 2·w.
+
+        On the slice the wrist-2 axis keeps its tilt w (it yaws with the base), and the vessel's
+        axis keeps its angle b to it while wrist 2 turns it about that axis, so the vessel's tilt
+        ranges over [|w − b|, w + b]; with b ≤ t + w (t the tilt at ``q``) its largest is t + 2·w.
+        A goal asked for upright is met on the slice to this, and no better.
+        """
+        return self.tilt(q) + 2.0 * self.wrist_tilt(q)
+
     def slice_through(self, q_start: np.ndarray) -> tuple[Outcome, AffineChart | None]:
         """The upright slice through ``q_start`` (rad, (6,)), as a 4-D chart with its origin there.
 
@@ -136,9 +151,7 @@ class UprightPlanner:
         is more than ``slice_tolerance`` from vertical: no upright slice passes there.
         """
         q = np.asarray(q_start, dtype=float)
-        tilt = self.tilt(q)
-        w = pin.computeJointJacobians(self._m, self._d, q)[3:, 4]
-        wrist = math.acos(min(1.0, abs(float(w[2])) / float(np.linalg.norm(w))))
+        tilt, wrist = self.tilt(q), self.wrist_tilt(q)
         if tilt > self.slice_tolerance or wrist > self.slice_tolerance:
             return Outcome.fail(Reason.NO_PLAN, f"start posture is not in an upright slice: vessel tilt "
                                 f"{math.degrees(tilt):.2f}°, wrist-2 axis {math.degrees(wrist):.2f}° from vertical "
@@ -155,7 +168,9 @@ class UprightPlanner:
         (e.g. an IK solution of ``X_goal``, to keep its branch; moved onto the slice first)
         and then from the slice's origin; the first solution that converges, lies within the
         joint limits and is free of collision wins. Accepted when the whole pose error is
-        within ``planning.ik``'s tolerances (the orientation's grown by the start's own tilt).
+        within ``planning.ik``'s tolerances, the orientation's grown by the slice's own tilt
+        (:meth:`slice_tilt`: a start 0.14° off upright, as a grasp under load leaves it, makes
+        upright goals a quarter turn of yaw away 0.2–0.4° off, which no upright carry can remove).
 
         Returns:
             ``(ok, q (6,))``, or ``ik_unreachable`` / ``invalid_goal`` with the figures.
@@ -171,7 +186,7 @@ class UprightPlanner:
             # slice's values, which are 2π-equivalents of the hint's when it is upright in the same family
             h[3], h[5] = c - h[1] - h[2], c5
             seeds.insert(0, h)
-        tol_o = ik.orientation_tol + self.tilt(chart.origin)
+        tol_o = ik.orientation_tol + self.slice_tilt(chart.origin)
         best, why = (math.inf, math.inf), None
         for q0 in seeds:
             x = chart.to_x(q0)
