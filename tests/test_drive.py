@@ -111,3 +111,42 @@ def test_a_look_that_spills_the_held_vessel_ends_the_look_with_the_spill(monkeyp
     monkeypatch.setattr(L, "look_sets", lambda ep, g: [[np.eye(4)], [np.eye(4)]])
     out = L.localise_holder(Ep())
     assert out.reason is Reason.SPILL_RISK and Ep.moves == 1
+
+
+def test_a_look_whose_tags_the_held_vessel_cut_moves_on_to_the_next_look_pose(monkeypatch):
+    # the vessel in the fingers hides the holder's tags from some look poses (its rim's edge gave a fit 175 mm off):
+    # those views are not fitted; the next look pose's are, and the first fit within the limits is the outcome
+    import numpy as np
+
+    from executive.execution import localise as L
+    from executive.outcome import Outcome
+    from executive.perception.fiducials import Detection, View
+
+    class Ep:
+        task = load_task(DEFAULT_TASK)
+
+        def reach(self, X):
+            return Outcome.ok()
+
+        def move(self, X):
+            return Outcome.ok()
+
+    quad = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    shots = iter([((), 3), ((Detection(10, quad),), 2), ((Detection(10, quad), Detection(11, quad)), 0)])
+
+    def capture(ep, ids):
+        dets, cut = next(shots)
+        return View(dets, np.eye(4), np.eye(3)), 0.01, cut
+
+    fits = []
+
+    def fit(views, spent):
+        fits.append(len(views))
+        return Outcome.ok("fitted", tags=2)
+
+    group = L.TagGroup("holder", {10: None, 11: None, 12: None}, np.eye(4), np.zeros(3), np.array([-1.0, 0.0, 0.0]),
+                       (0.1,), (0.3,))
+    monkeypatch.setattr(L, "capture_tags", capture)
+    monkeypatch.setattr(L, "look_sets", lambda ep, g: [[np.eye(4)]] * 4)
+    out = L.look_until_fitted(Ep(), group, fit)
+    assert out.success and fits == [1] and out.metrics["looks"] == 3 and out.metrics["tags_cut"] == 5

@@ -242,7 +242,7 @@ class Episode(Motions):
         b = self.belief
         opening = round(b.sash_opening, 3)
         if self.vessel_in_hand:
-            vessel, attached = None, self._attached()
+            vessel, attached = None, self.held_vessel()
         else:
             vessel, attached = (None if b.vessel_W is None else tuple(np.round(b.vessel_W, 3))), None
         fingers = round(self.robot.gripper.position(), 3)
@@ -394,8 +394,9 @@ class Episode(Motions):
         self.contact.model.set_payload(None)
         self.belief.vessel_put_down(bottom)
 
-    def _attached(self) -> Attached:
-        """The held vessel as the planner sees it: where the camera saw it in the fingers."""
+    def held_vessel(self) -> Attached:
+        """The held vessel as the planner (and the camera's occlusion check) sees it: where the camera saw it in the
+        fingers, to the millimetre."""
         X = np.eye(4)
         X[:3, :3] = self.geometry.R_vessel.T  # upright in the nominal grasp orientation
         X[:3, 3] = np.round(self.in_hand(), 3)  # to the millimetre: nearby looks share a collision model

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,11 +40,13 @@ import numpy as np
 from executive.execution.episode import Episode
 from executive.outcome import Outcome, Reason
 from executive.perception.fiducials import View, detect, fit_planar
+from executive.perception.occlusion import Silhouette, silhouette, tags_hidden, unhidden
 from executive.perception.vessel import find_vessel as fit_vessel
 from executive.robot import CAMERA_FRAME, TCP_FRAME
 from executive.sim.tags import Tag, holder_tags, station_tags
 
-__all__ = ["localise", "localise_station", "localise_holder", "find_vessel", "look_pose", "TagGroup",
+__all__ = ["localise", "localise_station", "localise_holder", "find_vessel", "look_pose", "held_silhouette",
+           "capture_tags", "look_until_fitted", "TagGroup",
            "tag_groups", "look_sets", "vessel_looks", "fit_vessel_in", "fit_group"]
 
 STANDOFFS = (0.30, 0.36, 0.42, 0.26)  #: m; camera to tags, tried in order until the arm reaches one
@@ -53,12 +56,16 @@ FRONT_BELOW = (0.12, 0.08, 0.16)  #: m; the camera stands this far below the hea
 HOLDER_ABOVE = (0.20, 0.16, 0.24)  #: m; … and above the holder's: steeply (45°), so that a vertical error of the
 #: camera's pose (its hand-eye calibration) counts once, not cot(elevation) times, in the tags' range
 HOLDER_STANDOFFS = (0.20, 0.24, 0.17)  #: m; … and in front of them
-HOLDER_LEVEL = (0.09, 0.06, 0.12)  #: m; … above them with the vessel in the fingers: the view stays level
+HOLDER_LEVEL = (0.09, 0.06, 0.12, 0.03, 0.0)  #: m; … above them with the vessel in the fingers: the view stays level,
+#: and the vessel's rim stands below the optical axis, so the lower views keep the tags clear of it (:func:`_hidden`)
 INSIDE_LEVEL = (0.0, 0.05)  #: m; … and level with (or a little above) the back wall's, seen through the opening
 VESSEL_LOOK = ((0.24, 0.13), (0.28, 0.16), (0.20, 0.10))  #: m; (back, up) from the vessel's centre for its look
 #: What a look's move may do to a held vessel that ends the look: no other look pose undoes it.
 HARM = (Reason.SPILL_RISK, Reason.GLASS_OVERLOAD, Reason.GRASP_LOST)
 SETTLE = 0.15  #: s; the arm holds this long at a look pose before the image (its tracking settles to µm)
+LOOKS = 3  #: look pose sets with images a fixture's group is given before it is not localised
+CUT_MARGIN = 3.0  #: px; a tag seen this close to the held vessel's silhouette is dropped: its corners may be the rim's
+CLEAR_MARGIN = 10.0  #: px; with the vessel in hand, look poses whose tags are all predicted this clear of it go first
 
 
 
@@ -134,22 +141,44 @@ def _tcp_for(ep: Episode, X_WC: np.ndarray) -> np.ndarray:
     return X_WC @ np.linalg.inv(_camera_in_tcp(ep))
 
 
-def _capture(ep: Episode, ids) -> tuple[View, float]:
-    """Hold still, take an image, find the tags: the view (with the camera pose the robot believes) and the
-    wall time spent on the image (s)."""
+def held_silhouette(ep: Episode, X_WC: np.ndarray) -> Silhouette | None:
+    """The held vessel's image from a camera pose, as the robot believes its grasp and the fill; None with an
+    empty hand (:mod:`executive.perception.occlusion`)."""
+    if not ep.vessel_in_hand:
+        return None
+    held = ep.held_vessel()
+    X_WT = X_WC @ np.linalg.inv(_camera_in_tcp(ep))
+    return silhouette(ep.robot.camera.intrinsics.K, X_WC, X_WT @ held.X_TB, held.radius, held.height,
+                      ep.task.scene.vessel.fill_height)
+
+
+def _hidden(ep: Episode, g: TagGroup, X_WT: np.ndarray) -> int:
+    """How many of a group's tags a look from TCP pose ``X_WT`` would not see whole: cut by the held vessel or out
+    of the image, from where the robot believes the tags are."""
+    X_WC = X_WT @ _camera_in_tcp(ep)
+    intr = ep.robot.camera.intrinsics
+    corners = [t.corners() @ g.X_WO[:3, :3].T + g.X_WO[:3, 3] for t in g.tags.values()]
+    return tags_hidden(intr.K, X_WC, held_silhouette(ep, X_WC), corners, CLEAR_MARGIN, size=(intr.width, intr.height))
+
+
+def capture_tags(ep: Episode, ids) -> tuple[View, float, int]:
+    """Hold still, take an image, find the tags: the view (with the camera pose the robot believes), the wall
+    time spent on the image (s) and how many tags found were dropped as cut by the held vessel."""
     ep.hold(SETTLE)
     cam = ep.robot.camera
     t0 = time.perf_counter()
     frame = cam.capture()
     X_WC = ep.fk_measured(CAMERA_FRAME)
-    dets = detect(frame.rgb, ids)
+    found = detect(frame.rgb, ids)
+    dets = unhidden(found, held_silhouette(ep, X_WC), CUT_MARGIN)
     spent = time.perf_counter() - t0
     ep.perception_time += spent
-    return View(dets, X_WC, cam.intrinsics.K), spent
+    return View(dets, X_WC, cam.intrinsics.K), spent, len(found) - len(dets)
 
 
 def look_sets(ep: Episode, g: TagGroup) -> list[list[np.ndarray]]:
-    """The TCP poses (4, 4) of a group's views, one list per standoff and height, in the order to try them."""
+    """The TCP poses (4, 4) of a group's views, one list per standoff and height, in the order to try them: with
+    the vessel in hand, those from which every tag is predicted clear of it first (:func:`_hidden`)."""
     level = ep.vessel_in_hand
     lateral = np.cross(np.array([0.0, 0.0, 1.0]), g.normal)
     n = ep.task.perception.views
@@ -159,6 +188,8 @@ def look_sets(ep: Episode, g: TagGroup) -> list[list[np.ndarray]]:
         for h in g.heights:
             eyes = [g.centre + d * g.normal + h * np.array([0.0, 0.0, 1.0]) + s * lateral for s in shifts]
             out.append([_tcp_for(ep, look_pose(g.centre + s * lateral, e, level=level)) for e, s in zip(eyes, shifts)])
+    if level:
+        out.sort(key=lambda poses: sum(_hidden(ep, g, X) for X in poses) > 0)  # stable: the order above otherwise
     return out
 
 
@@ -181,34 +212,54 @@ def fit_vessel_in(ep: Episode, frame, X_WC: np.ndarray):
                       height=v.height, search_radius=p.vessel_search_radius, rng=ep.streams.perception)
 
 
-def _views(ep: Episode, g: TagGroup) -> tuple[list[View], Outcome | None, float]:
-    """Move to the look poses of a group and take its images: (views, the failure if no pose was reached,
-    perception wall time)."""
-    tried, failures = 0, []
+def look_until_fitted(ep: Episode, g: TagGroup, fit: Callable[[list[View], float], Outcome]) -> Outcome:
+    """Move to the look poses of a group, take its images and ``fit`` them (views, perception wall time → the
+    look's outcome), until a fit succeeds: a set of views in which too few tags are seen whole (the held vessel
+    cut them, or a drive's docking error put them out of the image) or whose fit is refused moves on to the next
+    look pose, at most :data:`LOOKS` sets with images. A move that harms the held vessel (:data:`HARM`) ends it."""
+    need = min(ep.task.perception.min_tags, len(g.tags))
+    tried, looked, failures, cut_total = 0, 0, [], 0
     for poses in look_sets(ep, g):
+        if looked >= LOOKS:
+            break
         out = ep.reach(poses[0])
         tried += 1
         if not out.success:
             failures.append(out)
             continue
-        views, spent = [], 0.0
+        views, cut, spent = [], 0, 0.0
         for k, X in enumerate(poses):
             moved = ep.move(X)  # in joint space (upright with a vessel): the next view 8 cm on is ≈ 1 s away, on a TCP line 2
             if moved.reason in HARM:  # what happened to the held vessel on the way is the step's verdict
-                return [], moved, 0.0
+                return moved
             if not moved.success:
                 if k == 0:
                     failures.append(moved)
                     break
                 continue  # the other views still count
-            v, dt = _capture(ep, list(g.tags))
+            v, dt, n_cut = capture_tags(ep, list(g.tags))
             views.append(v)
             spent += dt
-        if views:
-            return views, None, spent
+            cut += n_cut
+        cut_total += cut
+        if not views:
+            continue
+        looked += 1
+        seen = {d.id for v in views for d in v.detections}
+        if len(seen) < need:
+            failures.append(Outcome.fail(Reason.NOT_LOCALISED, f"{len(seen)} of the {g.fixture}'s {len(g.tags)} tags "
+                                         f"seen whole in {len(views)} view(s), {cut} more cut by the held vessel"))
+            continue
+        out = fit(views, spent)
+        if out.success:
+            return Outcome.ok(out.detail, **{**out.metrics, "looks": looked, "tags_cut": cut_total})
+        failures.append(out)
     why = failures[-1] if failures else Outcome.fail(Reason.NO_PLAN, "no look pose")
-    return [], Outcome.fail(Reason.NOT_LOCALISED, f"no look pose at the {g.fixture}'s tags the arm reaches "
-                                                  f"({tried} tried; last: {why.reason.value}: {why.detail})"), 0.0
+    if why.reason is Reason.NOT_LOCALISED:
+        return Outcome.fail(Reason.NOT_LOCALISED, f"{why.detail} (the last of {looked} look(s), {tried} pose(s) "
+                            f"tried, {cut_total} tags cut by the held vessel)", **why.metrics)
+    return Outcome.fail(Reason.NOT_LOCALISED, f"no look pose at the {g.fixture}'s tags the arm reaches "
+                                              f"({tried} tried; last: {why.reason.value}: {why.detail})")
 
 
 def fit_group(ep: Episode, g: TagGroup, views: list[View]):
@@ -226,41 +277,40 @@ def _localise_fixture(ep: Episode, fixture: str) -> Outcome:
     t0 = ep.robot.time()
     last: Outcome | None = None
     for g in groups:
-        views, failure, spent = _views(ep, g)
-        if failure is not None and failure.reason in HARM:
-            return failure
-        if failure is not None:
-            last = failure
-            continue
-        fit = fit_group(ep, g, views)
-        seen = sorted({d.id for v in views for d in v.detections})
-        common = {"tags_seen": len(seen), "views": len(views), "look_s": ep.robot.time() - t0,
-                  "perception_wall_s": spent}
-        if fit is None or fit.tags < min(p.min_tags, len(g.tags)):
-            rms = "" if fit is None else f", reprojection {fit.rms_px:.2f} px"
-            last = Outcome.fail(Reason.NOT_LOCALISED, f"{len(seen)} of the {fixture}'s {len(g.tags)} tags seen in "
-                                f"{len(views)} view(s){rms} (need {min(p.min_tags, len(g.tags))}, views within "
-                                f"{p.max_reprojection_px:.1f} px)", **common)
-            continue
-        dx, dy, dyaw = fit.correction
-        shift = math.hypot(dx, dy)
-        common.update(reprojection_px=fit.rms_px, views_rejected=fit.rejected, correction_mm=shift * 1e3,
-                      correction_dx_mm=dx * 1e3, correction_dy_mm=dy * 1e3, correction_deg=math.degrees(dyaw))
-        if fit.rms_px > p.max_reprojection_px or shift > p.max_correction or abs(dyaw) > p.max_correction_rad:
-            last = Outcome.fail(Reason.NOT_LOCALISED, f"the {fixture} seen {shift * 1e3:.1f} mm and "
-                                f"{math.degrees(dyaw):.2f}° off the map with {fit.rms_px:.2f} px reprojection "
-                                f"(limits {p.max_correction * 1e3:.0f} mm, {p.max_correction_deg:.0f}°, "
-                                f"{p.max_reprojection_px:.1f} px)", **common)
-            continue
-        if fixture == "station":
-            ep.belief.correct_base(fit.correction, ep.robot.time())
-        else:
-            ep.belief.place_holder(fit.X_WO, fit.correction, ep.robot.time())
-        err = ep.judge.belief_error(ep.layout)
-        residual = {f"residual_{k}": v for k, v in err.items() if k.startswith(fixture)}
-        return Outcome.ok(f"{fixture} from {fit.tags} tags in {len(views)} view(s): moved {dx * 1e3:+.1f}, "
-                          f"{dy * 1e3:+.1f} mm, {math.degrees(dyaw):+.2f}°, reprojection {fit.rms_px:.2f} px",
-                          **common, **residual)
+        def take(views: list[View], spent: float, g: TagGroup = g) -> Outcome:
+            """Fit a set of views and, if the fit is within the task's limits, put it in the belief."""
+            fit = fit_group(ep, g, views)
+            seen = sorted({d.id for v in views for d in v.detections})
+            common = {"tags_seen": len(seen), "views": len(views), "look_s": ep.robot.time() - t0,
+                      "perception_wall_s": spent}
+            if fit is None or fit.tags < min(p.min_tags, len(g.tags)):
+                rms = "" if fit is None else f", reprojection {fit.rms_px:.2f} px"
+                return Outcome.fail(Reason.NOT_LOCALISED, f"{len(seen)} of the {fixture}'s {len(g.tags)} tags seen in "
+                                    f"{len(views)} view(s){rms} (need {min(p.min_tags, len(g.tags))}, views within "
+                                    f"{p.max_reprojection_px:.1f} px)", **common)
+            dx, dy, dyaw = fit.correction
+            shift = math.hypot(dx, dy)
+            common.update(reprojection_px=fit.rms_px, views_rejected=fit.rejected, correction_mm=shift * 1e3,
+                          correction_dx_mm=dx * 1e3, correction_dy_mm=dy * 1e3, correction_deg=math.degrees(dyaw))
+            if fit.rms_px > p.max_reprojection_px or shift > p.max_correction or abs(dyaw) > p.max_correction_rad:
+                return Outcome.fail(Reason.NOT_LOCALISED, f"the {fixture} seen {shift * 1e3:.1f} mm and "
+                                    f"{math.degrees(dyaw):.2f}° off the map with {fit.rms_px:.2f} px reprojection "
+                                    f"(limits {p.max_correction * 1e3:.0f} mm, {p.max_correction_deg:.0f}°, "
+                                    f"{p.max_reprojection_px:.1f} px)", **common)
+            if fixture == "station":
+                ep.belief.correct_base(fit.correction, ep.robot.time())
+            else:
+                ep.belief.place_holder(fit.X_WO, fit.correction, ep.robot.time())
+            err = ep.judge.belief_error(ep.layout)
+            residual = {f"residual_{k}": v for k, v in err.items() if k.startswith(fixture)}
+            return Outcome.ok(f"{fixture} from {fit.tags} tags in {len(views)} view(s): moved {dx * 1e3:+.1f}, "
+                              f"{dy * 1e3:+.1f} mm, {math.degrees(dyaw):+.2f}°, reprojection {fit.rms_px:.2f} px",
+                              **common, **residual)
+
+        out = look_until_fitted(ep, g, take)
+        if out.success or out.reason in HARM:
+            return out
+        last = out
     return last
 
 

@@ -2,5 +2,6 @@
 
 Pure functions of images, intrinsics and the robot's own kinematics (no simulator): the
 AprilTags on the fixtures give their planar poses (:mod:`.fiducials`), a depth image gives
-where the vessel stands (:mod:`.vessel`). :mod:`executive.execution.belief` keeps the result.
+where the vessel stands (:mod:`.vessel`), and the held vessel's silhouette says which tags it hides
+(:mod:`.occlusion`). :mod:`executive.execution.belief` keeps the result.
 """

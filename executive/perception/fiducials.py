@@ -34,7 +34,7 @@ from scipy.optimize import least_squares
 
 from executive.sim.tags import DICTIONARY, Tag
 
-__all__ = ["Detection", "View", "PlanarFit", "detect", "view_pose", "fit_planar", "planar", "planar_delta",
+__all__ = ["Detection", "View", "PlanarFit", "detect", "project", "view_pose", "fit_planar", "planar", "planar_delta",
            "CORNER_OFFSET", "BLUR_SIGMA"]
 
 CORNER_OFFSET = 0.5  #: px; the AprilTag refinement's corners lie this far right and down of OpenCV's convention
@@ -93,7 +93,8 @@ def detect(rgb: np.ndarray, ids: Sequence[int] | None = None) -> tuple[Detection
     return tuple(sorted(out, key=lambda d: d.id))
 
 
-def _project(K: np.ndarray, X_CW: np.ndarray, P_W: np.ndarray) -> np.ndarray:
+def project(K: np.ndarray, X_CW: np.ndarray, P_W: np.ndarray) -> np.ndarray:
+    """World points (n, 3) in the image (n, 2) px of a pinhole ``K`` whose world-to-camera transform is ``X_CW``."""
     Pc = P_W @ X_CW[:3, :3].T + X_CW[:3, 3]
     return (Pc[:, :2] / Pc[:, 2:3]) * (K[0, 0], K[1, 1]) + (K[0, 2], K[1, 2])
 
@@ -135,7 +136,7 @@ def view_pose(view: View, tags: Mapping[int, Tag]) -> tuple[np.ndarray | None, f
     X_CT = np.eye(4)
     X_CT[:3, :3], X_CT[:3, 3] = cv2.Rodrigues(rvec)[0], tvec.ravel()
     X_CO = X_CT @ np.linalg.inv(X_OT)
-    proj = _project(K, X_CO, obj)  # object frame → camera
+    proj = project(K, X_CO, obj)  # object frame → camera
     rms = float(np.sqrt(np.mean(np.sum((proj - img) ** 2, axis=1))))
     return view.X_WC @ X_CO, rms, n
 
@@ -215,7 +216,7 @@ def fit_planar(views: Sequence[View], tags: Mapping[int, Tag], X_WO_prior: np.nd
         out = []
         for (v, obj, img), X_CW in zip(accepted, X_CWs):
             P_W = obj @ X[:3, :3].T + X[:3, 3]
-            out.append((_project(v.K, X_CW, P_W) - img).ravel())
+            out.append((project(v.K, X_CW, P_W) - img).ravel())
         return np.concatenate(out)
 
     sol = least_squares(residuals, x0, method="lm", x_scale=0.01)
