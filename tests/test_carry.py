@@ -14,6 +14,7 @@ import pytest
 
 from conftest import scene_spec
 from executive.motion import Attached, CollisionChecker, cartesian_path, solve_ik
+from executive.motion.linear import line_trajectory
 from executive.motion.carry import UprightPlanner, slice_invariants
 from executive.motion.poses import GraspGeometry
 from executive.sim.model import ArmModel
@@ -206,3 +207,21 @@ def test_the_vessel_axis_is_read_from_the_held_cylinder(cell):
     """The checker's ``held`` geometry stands along the TCP's +y in the nominal grasp: the axis the tilt is measured on."""
     up = UprightPlanner(cell["checker"], cell["arm"])
     assert np.allclose(up.axis_T, cell["held"].X_TB[:3, 2], atol=1e-12)
+
+
+def test_a_straight_line_through_the_wrist_singularity_is_refused_not_timed():
+    """With wrist 2 at 0 the wrist-1 and wrist-3 axes align: a TCP line across it asks the joints for rates without
+    bound (J⁻¹·V), though the validated path's joint steps are small. Timed, it would be a step the arm cannot follow;
+    it is refused, so a carry tries its other ways (a line 0.02 rad from the singularity is still timed, slowly)."""
+    arm = ArmModel()
+    for d, ok in ((0.02, True), (0.01, False)):
+        qa, qb = np.array([0.0, -1.2, 1.4, -1.77, d, 0.0]), np.array([0.0, -1.2, 1.4, -1.77, -d, 0.0])
+        Xb = np.eye(4)
+        Xb[:3, 3], Xb[:3, :3] = arm.fk(qb)
+        out, path = cartesian_path(arm, qa, Xb, cfg=IKConfig())
+        assert path is not None, out.detail
+        out, traj = line_trajectory(arm, path, Xb, speed=0.15, acceleration=0.5, jerk=5.0, dt=0.001)
+        if ok:
+            assert traj is not None and np.max(np.abs(traj.qd)) < math.pi
+        else:
+            assert traj is None and out.reason == "trajectory_invalid" and "rated 3.14" in out.detail

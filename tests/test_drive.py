@@ -82,9 +82,14 @@ def test_driving_a_nearly_full_vessel_keeps_it_in_at_the_derived_limits_and_spil
         assert drove.reason is Reason.SPILL_RISK, drove
 
 
-def test_a_look_that_spills_the_held_vessel_ends_the_look_with_the_spill(monkeypatch):
-    # after a drive the robot looks with the vessel in hand: a move that spilled it is the verdict, not a reason to try
-    # the next look pose (and then report not_localised)
+@pytest.mark.parametrize("reason, metrics, moves", [
+    ("spill_risk", {}, 1),
+    ("collision", {"contact_a": "held", "contact_b": "bench_ecms.bench"}, 1),  # the judges saw the vessel strike
+    ("collision", {"sensed_by": "ft"}, 4),  # the robot's own stop on a contact it still felt: every look pose is tried
+])
+def test_a_look_that_harms_the_cell_ends_the_look_with_that_verdict(monkeypatch, reason, metrics, moves):
+    # after a drive the robot looks with the vessel in hand: a move that spilled it, or struck the cell, is the verdict,
+    # not a reason to try the next look pose (and then report not_localised)
     import numpy as np
 
     from executive.execution import localise as L
@@ -104,13 +109,14 @@ def test_a_look_that_spills_the_held_vessel_ends_the_look_with_the_spill(monkeyp
 
         def move(self, X):
             Ep.moves += 1
-            return Outcome.fail(Reason.SPILL_RISK, "the liquid reaches the rim")
+            return Outcome.fail(Reason(reason), "the liquid reaches the rim or the vessel struck the bench", **metrics)
 
     group = L.TagGroup("holder", {}, np.eye(4), np.zeros(3), np.array([-1.0, 0.0, 0.0]), (0.1,), (0.3,))
     monkeypatch.setattr(L, "tag_groups", lambda ep, fixture: [group, group])
     monkeypatch.setattr(L, "look_sets", lambda ep, g: [[np.eye(4)], [np.eye(4)]])
     out = L.localise_holder(Ep())
-    assert out.reason is Reason.SPILL_RISK and Ep.moves == 1
+    assert Ep.moves == moves
+    assert out.reason is (Reason(reason) if moves == 1 else Reason.NOT_LOCALISED)
 
 
 def test_a_look_whose_tags_the_held_vessel_cut_moves_on_to_the_next_look_pose(monkeypatch):
@@ -149,4 +155,4 @@ def test_a_look_whose_tags_the_held_vessel_cut_moves_on_to_the_next_look_pose(mo
     monkeypatch.setattr(L, "capture_tags", capture)
     monkeypatch.setattr(L, "look_sets", lambda ep, g: [[np.eye(4)]] * 4)
     out = L.look_until_fitted(Ep(), group, fit)
-    assert out.success and fits == [1] and out.metrics["looks"] == 3 and out.metrics["tags_cut"] == 5
+    assert out.success and fits == [2] and out.metrics["looks"] == 3 and out.metrics["tags_cut"] == 5  # both views with tags

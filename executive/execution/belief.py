@@ -96,9 +96,10 @@ class Belief:
         return {section: getattr(self.scene, section).model_copy(update=values)}
 
     # -------------------------------------------------------------- corrections
-    def correct_base(self, correction: tuple[float, float, float], t: float) -> None:
-        """The station was seen moved by ``correction`` (dx, dy, dyaw: a planar motion of the world,
-        ``X_WS seen = planar(·) · X_WS believed``): the base, not the station, is what moved, by the inverse.
+    def correct_base(self, correction: tuple[float, float, float], t: float, *, seen: str = "station") -> None:
+        """The fixture ``seen`` (the station, or the first fixture seen at a dock) was seen moved by
+        ``correction`` (dx, dy, dyaw: a planar motion of the world, ``X_WS seen = planar(·) · X_WS
+        believed``): the base, not the fixture, is what moved, by the inverse.
 
         Everything the robot located relative to itself moves with it.
         """
@@ -120,7 +121,7 @@ class Belief:
             self.vessel_W = (T_inv @ np.array([*self.vessel_W, 1.0]))[:3]
         self.learned = [LearnedBox(tuple((T_inv @ np.array([*b.center, 1.0]))[:3]), b.half_size) for b in self.learned]
         self._update(changes)
-        self.localised["station"] = Localised(t, correction)
+        self.localised[seen] = Localised(t, correction)
 
     def drove(self, pose: tuple[float, float, float]) -> None:
         """The base drove and its odometry puts it at ``pose`` (x, y, yaw, map frame).

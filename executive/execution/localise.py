@@ -4,7 +4,11 @@ A lab's mobile manipulator docks with centimetre error, so before it works at a 
 looks: a planned move of the wrist camera to a look pose, one or more images, the fixture's
 AprilTags (:mod:`executive.perception.fiducials`) and, from them, the fixture's planar pose in
 the robot's frame. The belief takes it (:class:`~executive.execution.belief.Belief`): the
-station corrects where the robot thinks its base stands, the holder its own place. Before it
+first fixture seen at a dock (the station, or after a drive to a bench without one the holder)
+corrects where the robot thinks its base stands, and with it the bench; a holder seen after the
+station corrects its own place. With the vessel in hand the held vessel's liquid, rim and outline
+hide tags (:mod:`executive.perception.occlusion`): cut detections are dropped, the look poses that
+keep the tags clear are tried first, and those keep the vessel above the bench. Before it
 takes the vessel from the station it finds it in a depth image
 (:mod:`executive.perception.vessel`).
 
@@ -45,7 +49,7 @@ from executive.perception.vessel import find_vessel as fit_vessel
 from executive.robot import CAMERA_FRAME, TCP_FRAME
 from executive.sim.tags import Tag, holder_tags, station_tags
 
-__all__ = ["localise", "localise_station", "localise_holder", "find_vessel", "look_pose", "held_silhouette",
+__all__ = ["localise", "localise_station", "localise_holder", "find_vessel", "look_pose", "harmful", "held_silhouette",
            "capture_tags", "look_until_fitted", "TagGroup",
            "tag_groups", "look_sets", "vessel_looks", "fit_vessel_in", "fit_group"]
 
@@ -60,11 +64,15 @@ HOLDER_LEVEL = (0.09, 0.06, 0.12, 0.03, 0.0)  #: m; … above them with the vess
 #: and the vessel's rim stands below the optical axis, so the lower views keep the tags clear of it (:func:`_hidden`)
 INSIDE_LEVEL = (0.0, 0.05)  #: m; … and level with (or a little above) the back wall's, seen through the opening
 VESSEL_LOOK = ((0.24, 0.13), (0.28, 0.16), (0.20, 0.10))  #: m; (back, up) from the vessel's centre for its look
-#: What a look's move may do to a held vessel that ends the look: no other look pose undoes it.
+#: What a look's move may do that ends the look: no other look pose undoes it. A collision the judges saw (the
+#: robot or the held vessel struck the cell) does too (:func:`harmful`); the robot's own stop on a contact it
+#: still feels is its own judgement, and the next look pose is tried.
 HARM = (Reason.SPILL_RISK, Reason.GLASS_OVERLOAD, Reason.GRASP_LOST)
 SETTLE = 0.15  #: s; the arm holds this long at a look pose before the image (its tracking settles to µm)
 LOOKS = 3  #: look pose sets with images a fixture's group is given before it is not localised
 CUT_MARGIN = 3.0  #: px; a tag seen this close to the held vessel's silhouette is dropped: its corners may be the rim's
+ABOVE_BENCH = 0.02  #: m; with the vessel in hand a look keeps its bottom this far above the fixture's bench top: until
+#: the look, where the bench stands is known only as well as the odometry after a drive (35–70 mm off on 3.5 m)
 CLEAR_MARGIN = 10.0  #: px; with the vessel in hand, look poses whose tags are all predicted this clear of it go first
 
 
@@ -141,6 +149,11 @@ def _tcp_for(ep: Episode, X_WC: np.ndarray) -> np.ndarray:
     return X_WC @ np.linalg.inv(_camera_in_tcp(ep))
 
 
+def harmful(out: Outcome) -> bool:
+    """Does a look's outcome end the look (:data:`HARM`, or a collision the judges saw: its ``contact_a``)?"""
+    return out.reason in HARM or (out.reason is Reason.COLLISION and "contact_a" in out.metrics)
+
+
 def held_silhouette(ep: Episode, X_WC: np.ndarray) -> Silhouette | None:
     """The held vessel's image from a camera pose, as the robot believes its grasp and the fill; None with an
     empty hand (:mod:`executive.perception.occlusion`)."""
@@ -189,6 +202,9 @@ def look_sets(ep: Episode, g: TagGroup) -> list[list[np.ndarray]]:
             eyes = [g.centre + d * g.normal + h * np.array([0.0, 0.0, 1.0]) + s * lateral for s in shifts]
             out.append([_tcp_for(ep, look_pose(g.centre + s * lateral, e, level=level)) for e, s in zip(eyes, shifts)])
     if level:
+        top = (ep.layout.spec.holder_bench() if g.fixture == "holder" else ep.layout.spec.bench).height
+        bottom = ep.held_vessel().X_TB
+        out = [poses for poses in out if min((X @ bottom)[2, 3] for X in poses) >= top + ABOVE_BENCH]
         out.sort(key=lambda poses: sum(_hidden(ep, g, X) for X in poses) > 0)  # stable: the order above otherwise
     return out
 
@@ -214,11 +230,12 @@ def fit_vessel_in(ep: Episode, frame, X_WC: np.ndarray):
 
 def look_until_fitted(ep: Episode, g: TagGroup, fit: Callable[[list[View], float], Outcome]) -> Outcome:
     """Move to the look poses of a group, take its images and ``fit`` them (views, perception wall time → the
-    look's outcome), until a fit succeeds: a set of views in which too few tags are seen whole (the held vessel
-    cut them, or a drive's docking error put them out of the image) or whose fit is refused moves on to the next
-    look pose, at most :data:`LOOKS` sets with images. A move that harms the held vessel (:data:`HARM`) ends it."""
+    look's outcome), until a fit succeeds: while too few tags are seen whole (the held vessel cut them, or a
+    drive's docking error put them out of the image) or the fit is refused, the next look pose adds its views,
+    at most :data:`LOOKS` sets with images; every view with a whole tag is fitted. A move that harms the cell or
+    the held vessel (:func:`harmful`) ends it."""
     need = min(ep.task.perception.min_tags, len(g.tags))
-    tried, looked, failures, cut_total = 0, 0, [], 0
+    tried, looked, failures, cut_total, kept, spent_total = 0, 0, [], 0, [], 0.0
     for poses in look_sets(ep, g):
         if looked >= LOOKS:
             break
@@ -230,7 +247,7 @@ def look_until_fitted(ep: Episode, g: TagGroup, fit: Callable[[list[View], float
         views, cut, spent = [], 0, 0.0
         for k, X in enumerate(poses):
             moved = ep.move(X)  # in joint space (upright with a vessel): the next view 8 cm on is ≈ 1 s away, on a TCP line 2
-            if moved.reason in HARM:  # what happened to the held vessel on the way is the step's verdict
+            if harmful(moved):  # what happened to the cell or the held vessel on the way is the step's verdict
                 return moved
             if not moved.success:
                 if k == 0:
@@ -242,15 +259,17 @@ def look_until_fitted(ep: Episode, g: TagGroup, fit: Callable[[list[View], float
             spent += dt
             cut += n_cut
         cut_total += cut
+        spent_total += spent
         if not views:
             continue
         looked += 1
-        seen = {d.id for v in views for d in v.detections}
+        kept += [v for v in views if v.detections]  # every whole tag seen so far is a measurement: all are fitted
+        seen = {d.id for v in kept for d in v.detections}
         if len(seen) < need:
             failures.append(Outcome.fail(Reason.NOT_LOCALISED, f"{len(seen)} of the {g.fixture}'s {len(g.tags)} tags "
-                                         f"seen whole in {len(views)} view(s), {cut} more cut by the held vessel"))
+                                         f"seen whole in {len(kept)} view(s), {cut_total} more cut by the held vessel"))
             continue
-        out = fit(views, spent)
+        out = fit(kept, spent_total)
         if out.success:
             return Outcome.ok(out.detail, **{**out.metrics, "looks": looked, "tags_cut": cut_total})
         failures.append(out)
@@ -297,8 +316,10 @@ def _localise_fixture(ep: Episode, fixture: str) -> Outcome:
                                     f"{math.degrees(dyaw):.2f}° off the map with {fit.rms_px:.2f} px reprojection "
                                     f"(limits {p.max_correction * 1e3:.0f} mm, {p.max_correction_deg:.0f}°, "
                                     f"{p.max_reprojection_px:.1f} px)", **common)
-            if fixture == "station":
-                ep.belief.correct_base(fit.correction, ep.robot.time())
+            if fixture == "station" or not ep.belief.localised:
+                # the first fixture seen at a dock locates the base: what it was seen moved by is the docking
+                # error, and the bench it stands on (and every fixture on it) moved with it in the robot's eyes
+                ep.belief.correct_base(fit.correction, ep.robot.time(), seen=fixture)
             else:
                 ep.belief.place_holder(fit.X_WO, fit.correction, ep.robot.time())
             err = ep.judge.belief_error(ep.layout)
@@ -308,7 +329,7 @@ def _localise_fixture(ep: Episode, fixture: str) -> Outcome:
                               **common, **residual)
 
         out = look_until_fitted(ep, g, take)
-        if out.success or out.reason in HARM:
+        if out.success or harmful(out):
             return out
         last = out
     return last

@@ -234,9 +234,10 @@ class Motions:
                 return None
             out, traj = line_trajectory(self.kin, path, X, speed=c.carry_speed, acceleration=c.carry_acceleration,
                                         jerk=c.carry_jerk, dt=self.dt, settle=0.0)
-            if traj is None:
+            if traj is None:  # e.g. too near a singularity to time within the joints' speeds: the next way is tried
                 self.plan_time += time.perf_counter() - t0
-                return out
+                self._carry_failure = out
+                return None
             trajs.append(traj)
             q = path[-1]
         self.plan_time += time.perf_counter() - t0

@@ -21,7 +21,8 @@ import numpy as np
 import pinocchio as pin
 from executive.motion.smoothing import profile
 from executive.motion.trajectory import Trajectory
-from executive.outcome import Outcome
+from executive.outcome import Outcome, Reason
+from executive.robot import VELOCITY_LIMITS
 from executive.sim.model import ArmModel
 
 __all__ = ["line_trajectory"]
@@ -44,7 +45,10 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
         knot_spacing: distance between exact IK knots (m).
 
     Returns:
-        ``(ok, trajectory)``, or ``(trajectory_invalid, None)`` when the profile cannot be timed.
+        ``(ok, trajectory)``, or ``(trajectory_invalid, None)`` when the profile cannot be timed, or when
+        a joint would outrun its rated speed (:data:`~executive.robot.VELOCITY_LIMITS`): near a
+        singularity the line's joint tangents J⁻¹·V grow without bound, and the validated path's
+        joint steps do not show it (a carry line at 15 cm/s asked wrist 1 for 8.8 rad/s).
     """
     P = np.asarray(path, float)
     p0, R0 = arm.fk(P[0])
@@ -93,6 +97,12 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
     qd = dq * sd[:, None]
     qdd = ddq * (sd * sd)[:, None] + dq * sdd[:, None]
     qs[-1], qd[-1], qdd[-1] = Q[-1], 0.0, 0.0
+    over = np.max(np.abs(qd), axis=0) / np.asarray(VELOCITY_LIMITS)
+    if float(over.max()) > 1.0:
+        j = int(np.argmax(over))
+        return Outcome.fail(Reason.TRAJECTORY_INVALID, f"straight line of {length * 1e3:.0f} mm: joint {j} would "
+                            f"reach {over[j] * VELOCITY_LIMITS[j]:.2f} rad/s (rated {VELOCITY_LIMITS[j]:.2f}) near a "
+                            f"singularity"), None
     return Outcome.ok(), Trajectory(dt, qs, qd, qdd)
 
 
