@@ -225,3 +225,19 @@ def test_a_straight_line_through_the_wrist_singularity_is_refused_not_timed():
             assert traj is not None and np.max(np.abs(traj.qd)) < math.pi
         else:
             assert traj is None and out.reason == "trajectory_invalid" and "rated 3.14" in out.detail
+
+
+def test_a_wrist_leaning_past_the_tolerance_still_gives_a_slice_within_the_tilt_bound(cell):
+    """A wrist-2 axis 0.6° off (past the 0.5° tolerance) with the vessel upright: the slice tilts the vessel at most
+    w + b ≈ 1.2°, within the 2° bound, so it is planned on; past the bound (a 0.1° bound) it is refused."""
+    q = cell["q_station"].copy()
+    q[1] += math.radians(0.6)
+    axis_T = cell["arm"].fk(q)[1].T @ np.array([0.0, 0.0, 1.0])  # a vessel held upright, 0.6° from the wrist axis
+    up = UprightPlanner(cell["checker"], cell["arm"], vessel_axis_T=axis_T)
+    assert up.wrist_tilt(q) > up.slice_tolerance and up.tilt(q) < 1e-6
+    out, chart = up.slice_through(q)
+    assert chart is not None, out.detail
+    assert up.slice_tilt(q) == pytest.approx(math.radians(1.2), abs=1e-6)
+    out, chart = UprightPlanner(cell["checker"], cell["arm"], vessel_axis_T=axis_T,
+                                tilt_bound=math.radians(0.1)).slice_through(q)
+    assert chart is None and out.reason == "no_plan" and "largest tilt" in out.detail

@@ -69,7 +69,7 @@ VESSEL_LOOK = ((0.24, 0.13), (0.28, 0.16), (0.20, 0.10))  #: m; (back, up) from 
 #: still feels is its own judgement, and the next look pose is tried.
 HARM = (Reason.SPILL_RISK, Reason.GLASS_OVERLOAD, Reason.GRASP_LOST)
 SETTLE = 0.15  #: s; the arm holds this long at a look pose before the image (its tracking settles to µm)
-LOOKS = 3  #: look pose sets with images a fixture's group is given before it is not localised
+LOOKS = 5  #: look pose sets with images a fixture's group is given before it is not localised
 CUT_MARGIN = 3.0  #: px; a tag seen this close to the held vessel's silhouette is dropped: its corners may be the rim's
 ABOVE_BENCH = 0.02  #: m; with the vessel in hand a look keeps its bottom this far above the fixture's bench top: until
 #: the look, where the bench stands is known only as well as the odometry after a drive (35–70 mm off on 3.5 m)
@@ -309,10 +309,14 @@ def _localise_fixture(ep: Episode, fixture: str) -> Outcome:
                                     f"{p.max_reprojection_px:.1f} px)", **common)
             dx, dy, dyaw = fit.correction
             shift = math.hypot(dx, dy)
+            # how far the fixture itself was seen from where it was believed: the correction's own shift is a motion
+            # of the world about its origin, and 3.9 m from it (a bench the robot drove to) a 3° turn adds 0.2 m
+            moved = float(np.hypot(*(fit.X_WO[:2, 3] - g.X_WO[:2, 3])))
             common.update(reprojection_px=fit.rms_px, views_rejected=fit.rejected, correction_mm=shift * 1e3,
-                          correction_dx_mm=dx * 1e3, correction_dy_mm=dy * 1e3, correction_deg=math.degrees(dyaw))
-            if fit.rms_px > p.max_reprojection_px or shift > p.max_correction or abs(dyaw) > p.max_correction_rad:
-                return Outcome.fail(Reason.NOT_LOCALISED, f"the {fixture} seen {shift * 1e3:.1f} mm and "
+                          correction_dx_mm=dx * 1e3, correction_dy_mm=dy * 1e3, correction_deg=math.degrees(dyaw),
+                          moved_mm=moved * 1e3)
+            if fit.rms_px > p.max_reprojection_px or moved > p.max_correction or abs(dyaw) > p.max_correction_rad:
+                return Outcome.fail(Reason.NOT_LOCALISED, f"the {fixture} seen {moved * 1e3:.1f} mm and "
                                     f"{math.degrees(dyaw):.2f}° off the map with {fit.rms_px:.2f} px reprojection "
                                     f"(limits {p.max_correction * 1e3:.0f} mm, {p.max_correction_deg:.0f}°, "
                                     f"{p.max_reprojection_px:.1f} px)", **common)

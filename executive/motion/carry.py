@@ -90,7 +90,8 @@ class UprightPlanner:
         cartesian: the carry's TCP limits (``carry_speed``, ``carry_acceleration``, ``carry_jerk``).
         seed: OMPL's seed, re-applied at every plan (keyword-only, like every tunable below).
         tilt_bound: the largest vessel tilt a timed carry may reach (rad).
-        slice_tolerance: how far from vertical the start's vessel and wrist-2 axes may be (rad).
+        slice_tolerance: how far from vertical the start's vessel axis may be, and its wrist-2 axis
+            unless the slice stays within ``tilt_bound`` (rad).
         vessel_axis_T: the vessel's axis in the TCP frame, (3,); default: the z axis of the
             checker's ``held`` cylinder.
 
@@ -135,27 +136,35 @@ class UprightPlanner:
         return math.acos(min(1.0, abs(float(w[2])) / float(np.linalg.norm(w))))
 
     def slice_tilt(self, q: np.ndarray) -> float:
-        """The largest vessel tilt anywhere on the upright slice through ``q`` (rad): t + 2·w.
+        """The largest vessel tilt anywhere on the upright slice through ``q`` (rad): w + b.
 
         On the slice the wrist-2 axis keeps its tilt w (it yaws with the base), and the vessel's
         axis keeps its angle b to it while wrist 2 turns it about that axis, so the vessel's tilt
-        ranges over [|w − b|, w + b]; with b ≤ t + w (t the tilt at ``q``) its largest is t + 2·w.
-        A goal asked for upright is met on the slice to this, and no better.
+        ranges over [|w − b|, w + b] (b ≤ t + w, t the tilt at ``q``). A goal asked for upright is
+        met on the slice to this, and no better.
         """
-        return self.tilt(q) + 2.0 * self.wrist_tilt(q)
+        q = np.asarray(q, dtype=float)
+        u = pin.computeJointJacobians(self._m, self._d, q)[3:, 4]
+        a = self._fk(q).rotation @ self.axis_T
+        b = math.acos(min(1.0, abs(float(a @ u)) / float(np.linalg.norm(u))))
+        return self.wrist_tilt(q) + b
 
     def slice_through(self, q_start: np.ndarray) -> tuple[Outcome, AffineChart | None]:
         """The upright slice through ``q_start`` (rad, (6,)), as a 4-D chart with its origin there.
 
-        Returns ``(no_plan, None)`` when the vessel's axis or the wrist-2 axis (either way up)
-        is more than ``slice_tolerance`` from vertical: no upright slice passes there.
+        Returns ``(no_plan, None)`` when the vessel's axis is more than ``slice_tolerance`` from
+        vertical, or the wrist-2 axis (either way up) is and the slice then tilts the vessel beyond
+        ``tilt_bound`` somewhere (:meth:`slice_tilt`): no upright slice passes there. (Straight
+        carry lines keep the tool's orientation while the base joint turns, and so turn the
+        wrist-2 axis in the plane normal to the flange: a return from a look left it 0.57° off.)
         """
         q = np.asarray(q_start, dtype=float)
         tilt, wrist = self.tilt(q), self.wrist_tilt(q)
-        if tilt > self.slice_tolerance or wrist > self.slice_tolerance:
+        if tilt > self.slice_tolerance or (wrist > self.slice_tolerance and self.slice_tilt(q) > self.tilt_bound):
             return Outcome.fail(Reason.NO_PLAN, f"start posture is not in an upright slice: vessel tilt "
                                 f"{math.degrees(tilt):.2f}°, wrist-2 axis {math.degrees(wrist):.2f}° from vertical "
-                                f"(tolerance {math.degrees(self.slice_tolerance):.2f}°)",
+                                f"(tolerance {math.degrees(self.slice_tolerance):.2f}°; the slice's largest tilt "
+                                f"{math.degrees(self.slice_tilt(q)):.2f}°, bound {math.degrees(self.tilt_bound):.2f}°)",
                                 start_tilt_rad=tilt, start_wrist_tilt_rad=wrist), None
         return Outcome.ok(f"vessel tilt {math.degrees(tilt):.1e}°", start_tilt_rad=tilt,
                           start_wrist_tilt_rad=wrist), AffineChart(q, _B)

@@ -204,14 +204,11 @@ def fit_planar(views: Sequence[View], tags: Mapping[int, Tag], X_WO_prior: np.nd
         starts.append(X)
     if not accepted:
         return None
-    # start from the mean planar offset of the per-view estimates, about the object's origin; then from each view's
-    # own, and keep one of those only if it fits clearly better (half the cost): one view of one tag has PnP's
-    # two-fold ambiguity, and a mean through its wrong branch starts the fit in another minimum (a holder put 174 mm
-    # off with 1.1 px)
-    local = np.array([_about(X_WO_prior, X) for X in starts])
-    x0s = [local.mean(axis=0), *(local if len(local) > 1 else [])]
+    # start from the mean planar offset of the per-view estimates, about the object's origin
+    local = [_about(X_WO_prior, X) for X in starts]
+    x0 = np.mean(np.array(local), axis=0)
     if not turn:
-        x0s = [x[:2] for x in x0s]
+        x0 = x0[:2]
     X_CWs = [np.linalg.inv(v.X_WC) for v, _, _ in accepted]
 
     def residuals(p: np.ndarray) -> np.ndarray:
@@ -222,11 +219,7 @@ def fit_planar(views: Sequence[View], tags: Mapping[int, Tag], X_WO_prior: np.nd
             out.append((project(v.K, X_CW, P_W) - img).ravel())
         return np.concatenate(out)
 
-    sol = least_squares(residuals, x0s[0], method="lm", x_scale=0.01)
-    for x0 in x0s[1:]:
-        other = least_squares(residuals, x0, method="lm", x_scale=0.01)
-        if other.cost < 0.5 * sol.cost:
-            sol = other
+    sol = least_squares(residuals, x0, method="lm", x_scale=0.01)
     X_WO = _apply_about(X_WO_prior, sol.x if turn else (sol.x[0], sol.x[1], 0.0))
     rms = float(np.sqrt(np.mean(np.sum(sol.fun.reshape(-1, 2) ** 2, axis=1))))  # per corner: √(mean du² + dv²)
     return PlanarFit(X_WO, planar_delta(X_WO_prior, X_WO), rms, len(seen), len(accepted), rejected, tuple(rms_all))
