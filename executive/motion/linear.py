@@ -30,6 +30,10 @@ __all__ = ["line_trajectory"]
 ROTATION_AS_TRAVEL = 0.2  #: m of travel counted per rad of TCP rotation when a line also turns
 
 
+#: a line whose joints would outrun their rated speed is slowed by at most this factor; beyond, it is refused
+MAX_SLOWDOWN = 4.0
+
+
 def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, speed: float, acceleration: float,
                     jerk: float, dt: float, settle: float = 0.0,
                     knot_spacing: float = 0.004) -> tuple[Outcome, Trajectory | None]:
@@ -46,7 +50,8 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
 
     Returns:
         ``(ok, trajectory)``, or ``(trajectory_invalid, None)`` when the profile cannot be timed, or when
-        a joint would outrun its rated speed (:data:`~executive.robot.VELOCITY_LIMITS`): near a
+        a joint would outrun its rated speed (:data:`~executive.robot.VELOCITY_LIMITS`) by more than
+        :data:`MAX_SLOWDOWN` (a line that outruns it by less is slowed until it fits): near a
         singularity the line's joint tangents J⁻¹·V grow without bound, and the validated path's
         joint steps do not show it (a carry line at 15 cm/s asked wrist 1 for 8.8 rad/s).
     """
@@ -100,6 +105,9 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
     over = np.max(np.abs(qd), axis=0) / np.asarray(VELOCITY_LIMITS)
     if float(over.max()) > 1.0:
         j = int(np.argmax(over))
+        if float(over.max()) <= MAX_SLOWDOWN:  # the joints' rates scale with the line's speed: slow it to fit
+            return line_trajectory(arm, path, X_goal, speed=speed / (1.02 * float(over.max())),
+                                   acceleration=acceleration, jerk=jerk, dt=dt, settle=settle, knot_spacing=knot_spacing)
         return Outcome.fail(Reason.TRAJECTORY_INVALID, f"straight line of {length * 1e3:.0f} mm: joint {j} would "
                             f"reach {over[j] * VELOCITY_LIMITS[j]:.2f} rad/s (rated {VELOCITY_LIMITS[j]:.2f}) near a "
                             f"singularity"), None
