@@ -36,7 +36,7 @@ MAX_SLOWDOWN = 4.0
 
 def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, speed: float, acceleration: float,
                     jerk: float, dt: float, settle: float = 0.0,
-                    knot_spacing: float = 0.004) -> tuple[Outcome, Trajectory | None]:
+                    knot_spacing: float = 0.004, _slowest: float | None = None) -> tuple[Outcome, Trajectory | None]:
     """Time a validated straight-line joint path.
 
     Args:
@@ -105,9 +105,13 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
     over = np.max(np.abs(qd), axis=0) / np.asarray(VELOCITY_LIMITS)
     if float(over.max()) > 1.0:
         j = int(np.argmax(over))
-        if float(over.max()) <= MAX_SLOWDOWN:  # the joints' rates scale with the line's speed: slow it to fit
-            return line_trajectory(arm, path, X_goal, speed=speed / (1.02 * float(over.max())),
-                                   acceleration=acceleration, jerk=jerk, dt=dt, settle=settle, knot_spacing=knot_spacing)
+        # the joints' rates scale with the line's speed: slow its top speed as timed (a short line never reaches
+        # ``speed``) to fit, each time by more than 2 %, never below the original speed / MAX_SLOWDOWN
+        slowest = speed / MAX_SLOWDOWN if _slowest is None else _slowest
+        slower = float(np.max(np.abs(sd))) * length / (1.02 * float(over.max()))
+        if slower >= slowest:
+            return line_trajectory(arm, path, X_goal, speed=slower, acceleration=acceleration, jerk=jerk, dt=dt,
+                                   settle=settle, knot_spacing=knot_spacing, _slowest=slowest)
         return Outcome.fail(Reason.TRAJECTORY_INVALID, f"straight line of {length * 1e3:.0f} mm: joint {j} would "
                             f"reach {over[j] * VELOCITY_LIMITS[j]:.2f} rad/s (rated {VELOCITY_LIMITS[j]:.2f}) near a "
                             f"singularity"), None
