@@ -8,7 +8,11 @@ measurements:
 * **the dock** — localising the station (its AprilTags, :mod:`executive.execution.localise`)
   tells the robot where its base really stands relative to the station: the belief keeps the
   station where the map has it and moves the base (``scene.robot.base_xy`` / ``base_yaw``),
-  since the base is what docked with an error;
+  since the base is what docked with an error. After a drive the robot also knows how well it
+  knows its pose (``base_cov``: the last look's, grown by the odometry's error on the way), and
+  the first fixture it sees is weighed against that (:meth:`Belief.locate_base`): a holder's
+  tags 5 cm apart fix its turn to ≈ 1°, while the odometry kept the heading the station's
+  tags gave to ≈ 0.3°; taken alone, that turn would put the base 60 mm off 3.5 m later;
 * **the holder** — its own tags give its place (``scene.holder.xy`` / ``yaw``);
 * **the vessel** — found in a depth image before it is picked, then wherever the robot's
   kinematics and its in-hand look put it down (``vessel_W``);
@@ -31,11 +35,18 @@ from pathlib import Path
 import numpy as np
 
 from executive.motion.collision import LearnedBox
-from executive.perception.fiducials import planar
+from executive.perception.fiducials import PlanarFit, apply_about, planar, planar_delta
 from executive.sim.scene import SceneLayout, build_scene
 from executive.task.scene import SceneSpec
 
-__all__ = ["Belief", "Localised"]
+__all__ = ["Belief", "Localised", "MAP_SIGMA", "fixture_jacobian"]
+
+#: (m, m, rad); how far (1 σ) a fixture stands from where the map has it, relative to the rest of the map: benches
+#: and instruments placed by hand and squared by eye, within a few millimetres and a few tenths of a degree [chosen].
+#: A look that locates the base on a fixture knows the base relative to that fixture; relative to the rest of the
+#: map, the fixture's own place adds this
+MAP_SIGMA = (0.003, 0.003, math.radians(0.3))
+UNKNOWN_VAR = math.pi ** 2  #: the variance of what nothing measured (a heading: anything within a half turn)
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,6 +61,12 @@ def _yaw_of(R: np.ndarray) -> float:
     return math.atan2(R[1, 0], R[0, 0])
 
 
+def fixture_jacobian(r: np.ndarray) -> np.ndarray:
+    """(3, 3): how an error (dx, dy, dyaw) of the base's pose (world axes, turning about the base) moves a point
+    ``r`` (m, (2,): from the base to it, world axes) and its heading: the turn swings it by dyaw × r."""
+    return np.array([[1.0, 0.0, -float(r[1])], [0.0, 1.0, float(r[0])], [0.0, 0.0, 1.0]])
+
+
 @dataclass(eq=False)
 class Belief:
     """The robot's belief of the cell (module docstring).
@@ -61,6 +78,8 @@ class Belief:
         vessel_W: where the free vessel's bottom centre stands, (3,); ``None`` while it is held.
         learned: obstacles unplanned contacts revealed.
         localised: by fixture (``station``, ``holder``), the last localisation at this dock.
+        base_cov: (3, 3), how well the robot knows its base pose (x m, y m, yaw rad; world axes, turning about
+            the base); ``None`` before the first look: where it docked by its LiDAR map alone is no prior.
         version: increases with every change (caches of models built from the belief key on it).
     """
 
@@ -70,6 +89,7 @@ class Belief:
     vessel_W: np.ndarray | None = field(init=False)
     learned: list[LearnedBox] = field(default_factory=list)
     localised: dict[str, Localised] = field(default_factory=dict)
+    base_cov: np.ndarray | None = None
     version: int = 0
     files: Path | None = None  #: where its scene files go (:func:`~executive.sim.scene.build_scene`'s ``root``)
     _layout: SceneLayout | None = field(default=None, init=False, repr=False)
@@ -123,14 +143,51 @@ class Belief:
         self._update(changes)
         self.localised[seen] = Localised(t, correction)
 
-    def drove(self, pose: tuple[float, float, float]) -> None:
-        """The base drove and its odometry puts it at ``pose`` (x, y, yaw, map frame).
+    def locate_base(self, fit: PlanarFit, X_WO: np.ndarray, t: float, *, seen: str) -> tuple[float, float, float]:
+        """The fixture ``seen``, believed at ``X_WO`` (4, 4), was fitted (``fit``): correct the base
+        (:meth:`correct_base`) by the fit weighed against what the robot knew of its pose
+        (:attr:`base_cov`; before the first look, the fit alone), and return the correction applied.
+
+        Both are estimates of the fixture's offset about its own origin: the prior's covariance is
+        the base's, carried to the fixture (:func:`fixture_jacobian`) plus where the map may have the
+        fixture wrong (:data:`MAP_SIGMA`), the fit's its own (:attr:`PlanarFit.covariance`); the
+        weighted mean (a Kalman update) is applied. Afterwards the base is known relative to this
+        fixture as well as both together tell, and relative to the map that much plus :data:`MAP_SIGMA`.
+        """
+        A = fixture_jacobian(X_WO[:2, 3] - np.array(self.scene.robot.base_xy))
+        M = np.diag(np.square(MAP_SIGMA))
+        m = np.isfinite(np.diag(fit.covariance))  # what the fit measured (a turn it was not asked for it did not)
+        R = fit.covariance[np.ix_(m, m)]
+        if self.base_cov is None:
+            correction, C = fit.correction, np.diag(np.where(m, 0.0, UNKNOWN_VAR))
+            C[np.ix_(m, m)] = R
+        else:
+            C_prior = A @ self.base_cov @ A.T + M
+            gain = C_prior[:, m] @ np.linalg.inv(C_prior[np.ix_(m, m)] + R)
+            offset = np.zeros(3)
+            offset[:] = gain @ np.array(fit.offset)[m]
+            C = C_prior - gain @ C_prior[m, :]
+            correction = planar_delta(X_WO, apply_about(X_WO, offset))
+        self.correct_base(correction, t, seen=seen)
+        A_inv = np.linalg.inv(A)
+        self.base_cov = A_inv @ (C + M) @ A_inv.T
+        return correction
+
+    def drove(self, pose: tuple[float, float, float], *, travel: float = 0.0, turn: float = 0.0,
+              drift: float = 0.0) -> None:
+        """The base drove and its odometry puts it at ``pose`` (x, y, yaw, map frame), after ``travel`` m and
+        ``turn`` rad of turning, each measured to ``drift`` (1 σ, a fraction of itself).
 
         What the robot located is kept where it was located, in the map's frame, but nothing counts
         as localised any more: the odometry's error lies between this dock and the last, so the next
-        step looks again.
+        step looks again. How well it knows its pose grows by the odometry's error, and by its heading's
+        error swinging the way it drove.
         """
         r = self.scene.robot
+        if self.base_cov is not None:
+            F = fixture_jacobian(np.array(pose[:2]) - np.array(r.base_xy))
+            Q = np.diag([(drift * travel) ** 2, (drift * travel) ** 2, (drift * turn) ** 2])
+            self.base_cov = F @ self.base_cov @ F.T + Q
         self._update({"robot": r.model_copy(update={"base_xy": (float(pose[0]), float(pose[1])),
                                                     "base_yaw": float(pose[2])})})
         self.localised.clear()
@@ -159,3 +216,4 @@ class Belief:
     def learn(self, box: LearnedBox) -> None:
         self.learned.append(box)
         self.version += 1
+

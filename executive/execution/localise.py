@@ -320,16 +320,22 @@ def _localise_fixture(ep: Episode, fixture: str) -> Outcome:
                                     f"{math.degrees(dyaw):.2f}° off the map with {fit.rms_px:.2f} px reprojection "
                                     f"(limits {p.max_correction * 1e3:.0f} mm, {p.max_correction_deg:.0f}°, "
                                     f"{p.max_reprojection_px:.1f} px)", **common)
+            note = ""
             if fixture == "station" or not ep.belief.localised:
                 # the first fixture seen at a dock locates the base: what it was seen moved by is the docking
                 # error, and the bench it stands on (and every fixture on it) moved with it in the robot's eyes
-                ep.belief.correct_base(fit.correction, ep.robot.time(), seen=fixture)
+                applied = ep.belief.locate_base(fit, g.X_WO, ep.robot.time(), seen=fixture)
+                if applied != fit.correction:  # weighed against what the odometry kept (after a drive)
+                    common.update(applied_dx_mm=applied[0] * 1e3, applied_dy_mm=applied[1] * 1e3,
+                                  applied_deg=math.degrees(applied[2]))
+                    note = (f"; weighed against the odometry, the base corrected by {math.degrees(-applied[2]):+.2f}° "
+                            f"(the fit alone: {math.degrees(-dyaw):+.2f}°)")
             else:
                 ep.belief.place_holder(fit.X_WO, fit.correction, ep.robot.time())
             err = ep.judge.belief_error(ep.layout)
             residual = {f"residual_{k}": v for k, v in err.items() if k.startswith(fixture)}
             return Outcome.ok(f"{fixture} from {fit.tags} tags in {len(views)} view(s): moved {dx * 1e3:+.1f}, "
-                              f"{dy * 1e3:+.1f} mm, {math.degrees(dyaw):+.2f}°, reprojection {fit.rms_px:.2f} px",
+                              f"{dy * 1e3:+.1f} mm, {math.degrees(dyaw):+.2f}°, reprojection {fit.rms_px:.2f} px{note}",
                               **common, **residual)
 
         out = look_until_fitted(ep, g, take)

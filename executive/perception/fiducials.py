@@ -35,10 +35,13 @@ from scipy.optimize import least_squares
 from executive.sim.tags import DICTIONARY, Tag
 
 __all__ = ["Detection", "View", "PlanarFit", "detect", "project", "view_pose", "fit_planar", "planar", "planar_delta",
-           "CORNER_OFFSET", "BLUR_SIGMA"]
+           "apply_about", "CORNER_OFFSET", "BLUR_SIGMA", "CORNER_SIGMA"]
 
 CORNER_OFFSET = 0.5  #: px; the AprilTag refinement's corners lie this far right and down of OpenCV's convention
 BLUR_SIGMA = 0.8  #: px; the Gaussian blur before detection (module docstring)
+#: px; the least a corner's error is taken to be, per image coordinate, when a fit's covariance is estimated from its
+#: residual: the renderer puts tag corners on whole pixels (perception.md), which spreads them by 1/√12 px
+CORNER_SIGMA = 0.29
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,6 +170,12 @@ class PlanarFit:
         rms_px: RMS reprojection error of the fit over every corner used.
         tags: distinct tags used; views: views accepted; rejected: views rejected (reprojection too large).
         view_rms_px: each view's own 6-DoF PnP reprojection error (rejected ones included).
+        offset: (dx m, dy m, dyaw rad), the same estimate as a turn about the object's own vertical axis and a
+            shift: the parameters the views were fitted in.
+        covariance: (3, 3), of ``offset``: the fit's Gauss–Newton covariance, its residual's variance per image
+            coordinate (at least :data:`CORNER_SIGMA`²) times (JᵀJ)⁻¹; with ``turn=False`` the turn was not
+            fitted, and its variance is infinite. It measures what the views' geometry determines (tags close
+            together fix a turn poorly), not a bias they share.
     """
 
     X_WO: np.ndarray
@@ -176,6 +185,8 @@ class PlanarFit:
     views: int
     rejected: int
     view_rms_px: tuple[float, ...]
+    offset: tuple[float, float, float]
+    covariance: np.ndarray
 
 
 def fit_planar(views: Sequence[View], tags: Mapping[int, Tag], X_WO_prior: np.ndarray, *,
@@ -212,7 +223,7 @@ def fit_planar(views: Sequence[View], tags: Mapping[int, Tag], X_WO_prior: np.nd
     X_CWs = [np.linalg.inv(v.X_WC) for v, _, _ in accepted]
 
     def residuals(p: np.ndarray) -> np.ndarray:
-        X = _apply_about(X_WO_prior, p if turn else (p[0], p[1], 0.0))
+        X = apply_about(X_WO_prior, p if turn else (p[0], p[1], 0.0))
         out = []
         for (v, obj, img), X_CW in zip(accepted, X_CWs):
             P_W = obj @ X[:3, :3].T + X[:3, 3]
@@ -220,9 +231,22 @@ def fit_planar(views: Sequence[View], tags: Mapping[int, Tag], X_WO_prior: np.nd
         return np.concatenate(out)
 
     sol = least_squares(residuals, x0, method="lm", x_scale=0.01)
-    X_WO = _apply_about(X_WO_prior, sol.x if turn else (sol.x[0], sol.x[1], 0.0))
+    X_WO = apply_about(X_WO_prior, sol.x if turn else (sol.x[0], sol.x[1], 0.0))
     rms = float(np.sqrt(np.mean(np.sum(sol.fun.reshape(-1, 2) ** 2, axis=1))))  # per corner: √(mean du² + dv²)
-    return PlanarFit(X_WO, planar_delta(X_WO_prior, X_WO), rms, len(seen), len(accepted), rejected, tuple(rms_all))
+    offset = (float(sol.x[0]), float(sol.x[1]), float(sol.x[2]) if turn else 0.0)
+    return PlanarFit(X_WO, planar_delta(X_WO_prior, X_WO), rms, len(seen), len(accepted), rejected, tuple(rms_all),
+                     offset, _covariance(sol.jac, sol.fun, turn))
+
+
+def _covariance(J: np.ndarray, r: np.ndarray, turn: bool) -> np.ndarray:
+    """(3, 3) covariance of a least-squares fit's parameters (:attr:`PlanarFit.covariance`)."""
+    m, n = J.shape
+    s2 = max(float(r @ r) / max(m - n, 1), CORNER_SIGMA ** 2)
+    C = np.full((3, 3), 0.0)
+    C[:n, :n] = s2 * np.linalg.pinv(J.T @ J)
+    if not turn:
+        C[2, 2] = math.inf
+    return C
 
 
 def _about(X_prior: np.ndarray, X: np.ndarray) -> tuple[float, float, float]:
@@ -231,7 +255,7 @@ def _about(X_prior: np.ndarray, X: np.ndarray) -> tuple[float, float, float]:
     return float(X[0, 3] - X_prior[0, 3]), float(X[1, 3] - X_prior[1, 3]), dyaw
 
 
-def _apply_about(X_prior: np.ndarray, p: np.ndarray) -> np.ndarray:
+def apply_about(X_prior: np.ndarray, p: np.ndarray) -> np.ndarray:
     """The prior turned by p[2] about its own vertical axis and shifted by (p[0], p[1])."""
     dx, dy, dyaw = p
     X = X_prior.copy()

@@ -57,6 +57,9 @@ PULL_BACK = (0.05, 0.05, 0.05)  #: m; the arm is drawn back over the base in the
 UNDOCK = 0.35  #: m; a drive backs straight out of its dock this far first, and docks straight in the same way [chosen]
 ENVELOPE_MARGIN = 0.03  #: m; the collision balls lie inside the links' shapes: grown by this, they cover them
 IN_HAND_MARGIN = 0.005  #: m; the held vessel's disc beyond its radius: the camera's in-hand estimate is good to ≈ 1 mm
+#: 1 σ of the wheel odometry's error, as a share of the travel and of the turns: mecanum rollers slip by 1–2 % with
+#: the floor and the load (the heading is the wheels' too: the Ridgeback's IMU is not fused here) [chosen]
+ODOMETRY_DRIFT = 0.012
 DOCK_PADDING = 0.05  #: m; beyond the planning padding: the odometry's drift over a few metres (1 % of 3 m) [chosen]
 SLOSH_MARGIN = 0.002  #: m; the wave's predicted crest stays this far below the spill threshold (the rim less the
 #: meniscus's 3 mm) [chosen: the model's crest includes its second-order rise; the robot's fill is the map's]
@@ -234,7 +237,8 @@ def navigate(dock: str):
         check = grasp_lost if ep.vessel_in_hand else None
         moved = ep.execute(ref, check=check, sense=False)
         ep.robot.base.command(np.zeros(3))
-        ep.belief.drove(ref.estimate)
+        turn = float(sum(abs(math.remainder(b[2] - a[2], math.tau)) for a, b in zip(path, path[1:])))
+        ep.belief.drove(ref.estimate, travel=length, turn=turn, drift=ODOMETRY_DRIFT)
         metrics = {"path_m": length, "waypoints": len(path), "drive_s": traj.duration, "limit": why.get("binding"),
                    "a_lin": limits.a_lin, **{f"limit_{k}": v for k, v in why.items() if k not in ("binding", "a_lin")}}
         (bx, by, _), byaw = ep.judge.base()  # for the report only: the docking error the odometry left
