@@ -42,6 +42,9 @@ CycleCheck = Callable[[Any, Sample], Outcome | None]
 CLEARANCE_EVERY = 4
 #: RRT* runs for a transit whose timed path met the padded model between the planner's checked states
 PLANS = 2
+#: a retried transit's edges are checked this many times finer (``planning.max_point_step`` divided by it): a sliver
+#: of padded contact the first plan's checks straddled (0.13 mm deep, 0.75 ‰ of the edge in one return home) is seen
+RETRY_REFINE = 2
 #: s; the robot's own stop on a contact brakes to rest in this time, at a constant deceleration: half a period of
 #: the liquid's first slosh mode (≈ 3.7 Hz), which an instant stop would excite fully (a UR's protective stop is a
 #: controlled category-2 stop of this order); 11 mm of travel at the 15 cm/s carry, 4 mm at 5 cm/s
@@ -50,6 +53,9 @@ STOP_TIME = 0.15
 RESUMES = 2
 #: s; the robot waits this long at such a stop, listening, before it resumes: past a brush's 0.05–0.2 s
 RESUME_WAIT = 0.5
+#: IK restarts that look for the other joint solutions of a carry's goal when the line after it is blocked from
+#: the one the carry reaches (the UR5e has up to 8 branches; 24 random restarts find the reachable ones)
+LINE_START_SEEDS = 24
 
 
 def _seed(rng: np.random.Generator) -> int:
@@ -85,8 +91,11 @@ class Motions:
             if not out.success:
                 self.plan_time += time.perf_counter() - t0
                 return out
-        for _ in range(PLANS):
-            planner = Planner(checker, self.task.planning, seed=_seed(self.streams.planner))
+        planning = self.task.planning
+        for attempt in range(PLANS):
+            if attempt:  # the last path's chords met the padded model between its checked states: check them finer
+                planning = planning.model_copy(update={"max_point_step": planning.max_point_step / RETRY_REFINE})
+            planner = Planner(checker, planning, seed=_seed(self.streams.planner))
             out, path = planner.plan(q0, q_goal)
             if not out.success:
                 self.plan_time += time.perf_counter() - t0
@@ -99,7 +108,8 @@ class Motions:
             if out_s.success:
                 break
             # the planner checks states a few millimetres apart, the timed samples are denser: a sample it never saw
-            # touched the padded model; another path, from another seed
+            # touched the padded model; another path, from another seed and with the edges checked RETRY_REFINE times
+            # finer (the straight edge start → goal, tried first, does not depend on the seed: it would come back)
         self.plan_time += time.perf_counter() - t0
         if not out_s.success:
             return out_s
@@ -150,8 +160,14 @@ class Motions:
         touching = tuple(self.checker().colliding_pairs(self.q_hold))
         return self.line(X_goal, allowed=touching, expect=self.judge.contacts_now(self.vessel_in_hand))
 
-    def carry(self, X_goal: np.ndarray, *, check: CycleCheck | None = None) -> Outcome:
+    def carry(self, X_goal: np.ndarray, *, check: CycleCheck | None = None, then: np.ndarray | None = None) -> Outcome:
         """Move the held, open vessel to ``X_goal`` keeping it upright all the way.
+
+        ``then``: the goal of the straight line that starts where the carry ends (the insertion into
+        the station). A pose has several joint solutions (shoulder, elbow, wrist branches) and the
+        line that follows is clear from some only: a way of carrying is taken only if that line is
+        clear from the configuration it ends in (:meth:`_line_clear`); the upright RRT* is aimed at a
+        branch the line is clear from (:meth:`_line_starts`).
 
         A plain joint-space RRT* path turns the wrist between its ends, and the tool's
         orientation with it: with an open beaker of liquid that is a spill. So a carry is first
@@ -161,11 +177,11 @@ class Motions:
         upright, yaw free), timed chord by chord. It resumes after a contact that went away
         (:meth:`resuming`).
         """
-        return self.resuming(lambda: self._carry(X_goal, check))
+        return self.resuming(lambda: self._carry(X_goal, check, then))
 
-    def _carry(self, X_goal: np.ndarray, check: CycleCheck | None) -> Outcome:
+    def _carry(self, X_goal: np.ndarray, check: CycleCheck | None, then: np.ndarray | None = None) -> Outcome:
         c = self.task.cartesian
-        out = self._carry_lines([X_goal], check)
+        out = self._carry_lines([X_goal], check, then)
         if out is not None:
             return out
         p0 = self.kin.fk(self.q_hold)[0]
@@ -173,7 +189,7 @@ class Motions:
         z = max(p0[2], X_goal[2, 3]) + c.carry_clearance
         X_up0[:3, 3] = (p0[0], p0[1], z)
         X_up1[2, 3] = z
-        out = self._carry_lines([X_up0, X_up1, X_goal], check)
+        out = self._carry_lines([X_up0, X_up1, X_goal], check, then)
         if out is not None:
             return out
         lines = self._carry_failure
@@ -181,6 +197,16 @@ class Motions:
         planner = UprightPlanner(self.checker(), self.kin, planning=self.task.planning, smoothing=self.task.smoothing,
                                  cartesian=c, seed=_seed(self.streams.planner))
         out, traj = planner.plan(self.q_hold, X_goal, dt=self.dt)
+        if traj is not None and then is not None and (why := self._line_clear(traj.q[-1], then)) is not None:
+            # the slice's goal nearest the start is on a branch the next line is blocked from: aim at one it is clear from
+            first = f"upright carry ends on a branch the next line is blocked from ({why})"
+            out, traj = Outcome.fail(Reason.IN_COLLISION, first), None
+            for q_hint in self._line_starts(X_goal, then):
+                out, traj = planner.plan(self.q_hold, X_goal, q_hint=q_hint, dt=self.dt)
+                if traj is not None and (why := self._line_clear(traj.q[-1], then)) is None:
+                    break
+                out, traj = (Outcome.fail(Reason.IN_COLLISION, f"{first}; hinted: {why}") if traj is not None
+                             else out), None
         self.plan_time += time.perf_counter() - t0
         if traj is None:
             return Outcome.fail(out.reason, f"straight carry: {lines.detail}; upright RRT*: {out.detail}", **out.metrics)
@@ -220,8 +246,35 @@ class Motions:
                               f"({'; '.join(stops)})".lstrip("; "), **{**out.metrics, "resumed": len(stops)})
         return out
 
-    def _carry_lines(self, goals: list[np.ndarray], check: CycleCheck | None) -> Outcome | None:
-        """Validate every line first (nothing moves unless all are feasible), then run them."""
+    def _line_clear(self, q: np.ndarray, X_next: np.ndarray) -> str | None:
+        """Why the straight line to ``X_next`` is blocked from the configuration ``q`` (``None``: it is clear), in
+        the model the line will be checked in (the cell as it is now, the held vessel's)."""
+        out, _ = cartesian_path(self.kin, q, X_next, checker=self.checker(), cfg=self.task.planning.ik)
+        return None if out.success else out.detail
+
+    def _line_starts(self, X_start: np.ndarray, X_next: np.ndarray, *, wanted: int = 2) -> list[np.ndarray]:
+        """Joint solutions of ``X_start`` (other branches) from which the line to ``X_next`` is clear, nearest the
+        arm's posture first; IK restarts from the task's own stream."""
+        cfg = self.task.planning.ik
+        checker = self.checker()
+        rng = np.random.default_rng(_seed(self.streams.ik))
+        lo, hi = self.kin.model.lowerPositionLimit, self.kin.model.upperPositionLimit
+        found: list[np.ndarray] = []
+        for _ in range(LINE_START_SEEDS):
+            q0 = rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi))
+            out, q = solve_ik(self.kin, X_start, q0, checker=checker, cfg=cfg.model_copy(update={"seeds": 1}))
+            if q is None or any(float(np.max(np.abs(q - f))) < 1e-2 for f in found):
+                continue
+            found.append(q)
+        ref = self.q_hold
+        found.sort(key=lambda q: float(np.linalg.norm(q - ref)))
+        clear = [q for q in found if self._line_clear(q, X_next) is None]
+        return clear[:wanted]
+
+    def _carry_lines(self, goals: list[np.ndarray], check: CycleCheck | None,
+                     then: np.ndarray | None = None) -> Outcome | None:
+        """Validate every line first (nothing moves unless all are feasible), then run them; with ``then``,
+        also the line that follows from where they end."""
         c = self.task.cartesian
         t0 = time.perf_counter()
         checker = self.checker()
@@ -240,6 +293,10 @@ class Motions:
                 return None
             trajs.append(traj)
             q = path[-1]
+        if then is not None and (why := self._line_clear(q, then)) is not None:
+            self.plan_time += time.perf_counter() - t0
+            self._carry_failure = Outcome.fail(Reason.IN_COLLISION, f"the next line from where they end: {why}")
+            return None
         self.plan_time += time.perf_counter() - t0
         worst: dict[str, Any] = {}
         for traj in trajs:

@@ -185,8 +185,8 @@ def place_in_station(task: TaskSpec) -> list[Leaf]:
     near = tuple(VESSEL_NEAR)
     return [
         Do("localise", localise),
-        Do("carry_to_station", lambda ep: ep.carry(_held_at(ep, station(ep), station(ep).X_carry),
-                                                   check=grasp_lost)),
+        Do("carry_to_station", lambda ep: ep.carry(_held_at(ep, station(ep), station(ep).X_carry), check=grasp_lost,
+                                                   then=_held_at(ep, station(ep), station(ep).X_lift))),
         Do("insert_vessel", lambda ep: ep.line(_held_at(ep, station(ep), station(ep).X_lift), check=grasp_lost)),
         Do("lower_vessel", set_down_in_station),
         Do("release_vessel", release_vessel(ON_FLOOR)),
