@@ -14,6 +14,7 @@ import pytest
 
 from conftest import scene_spec
 from executive.motion import Attached, CollisionChecker, cartesian_path, solve_ik
+from executive.motion.ik import line_starts
 from executive.motion.linear import line_trajectory
 from executive.motion.carry import UprightPlanner, slice_invariants
 from executive.motion.poses import GraspGeometry
@@ -241,3 +242,31 @@ def test_a_wrist_leaning_past_the_tolerance_still_gives_a_slice_within_the_tilt_
     out, chart = UprightPlanner(cell["checker"], cell["arm"], vessel_axis_T=axis_T,
                                 tilt_bound=math.radians(0.1)).slice_through(q)
     assert chart is None and out.reason == "no_plan" and "largest tilt" in out.detail
+
+
+def test_the_line_into_the_station_is_clear_from_some_branches_of_its_start_and_those_are_found():
+    """The insertion's start pose (outside the opening, vessel in hand) has branches whose 205 mm line swings the
+    upper arm through the bench (ECMS episode 8's carry ended on one); line_starts returns only branches from which
+    the line is clear, so a carry can be aimed at one."""
+    spec = scene_spec()
+    lay = build_scene(spec)
+    base = lay.bodies["robot"]
+    arm = ArmModel(base_xyz=base.xyz, base_yaw=base.yaw)
+    v = spec.vessel
+    checker = CollisionChecker(lay, sash_opening=0.25, attached=Attached.vessel_in_grasp(v.radius, v.height,
+                                                                                         v.grasp_height))
+    G = GraspGeometry(lay)
+    X_start, X_next = G.pre_vessel(lifted=True), G.vessel_lifted()
+    # a branch that reaches the start collision-free, shoulder back: its line hits the bench about half-way in
+    blocked = np.array([-1.71, -2.77, 1.81, 0.96, -0.14, 0.0])
+    _, q_blocked = solve_ik(arm, X_start, blocked, checker=checker, cfg=IKConfig(seeds=1))
+    assert q_blocked is not None and np.max(np.abs(q_blocked - blocked)) < 0.05
+    out, _ = cartesian_path(arm, q_blocked, X_next, checker=checker)
+    assert not out.success and "bench" in out.detail, out.detail
+    starts = line_starts(arm, X_start, X_next, near=q_blocked, checker=checker, seed=0)
+    assert starts, "no branch with a clear line"
+    for q in starts:
+        p, R = arm.fk(q)
+        assert np.allclose(p, X_start[:3, 3], atol=1e-4) and np.allclose(R, X_start[:3, :3], atol=1e-3)
+        assert cartesian_path(arm, q, X_next, checker=checker)[0].success
+        assert np.max(np.abs(q - q_blocked)) > 0.5  # another branch, not the blocked one nudged

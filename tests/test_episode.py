@@ -153,3 +153,35 @@ def test_an_episode_never_closed_still_removes_its_scene_files_once_it_is_gone()
     del ep
     gc.collect()
     assert not files.exists()
+
+
+def test_a_transit_whose_timed_path_met_the_padding_is_planned_again_with_its_edges_checked_finer(monkeypatch):
+    """The straight edge start → goal is tried first whatever the seed, so a retry at the same resolution returns the
+    path that just failed (ECMS episode 28: both plans of return_home grazed the same 0.13 mm sliver of padding);
+    the retry checks its edges RETRY_REFINE times finer."""
+    from executive.execution import motions
+
+    steps, calls = [], [0]
+    real_planner, real_smooth = motions.Planner, motions.smooth
+
+    class Recording(real_planner):
+        def __init__(self, checker, planning, *, seed):
+            steps.append(planning.max_point_step)
+            super().__init__(checker, planning, seed=seed)
+
+    def first_plan_fails(path, cfg, **kw):
+        calls[0] += 1
+        if calls[0] <= 2:  # blended, then stopping at every waypoint: both met the padding
+            return Outcome.fail(Reason.TRAJECTORY_INVALID, "a timed sample met the padded model"), None
+        return real_smooth(path, cfg, **kw)
+
+    monkeypatch.setattr(motions, "Planner", Recording)
+    monkeypatch.setattr(motions, "smooth", first_plan_fails)
+    task = load_task(DEFAULT_TASK)
+    ep = Episode(task)
+    try:
+        out = ep.transit(q_goal=np.array(task.scene.robot.home) + np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    finally:
+        ep.close()
+    assert out.success, out.detail
+    assert steps == [task.planning.max_point_step, task.planning.max_point_step / motions.RETRY_REFINE]

@@ -29,6 +29,7 @@ from executive.execution.monitor import Expected, Sample
 from executive.motion import Planner, cartesian_path, smooth, solve_ik
 from executive.motion.carry import UprightPlanner
 from executive.motion.collision import CollisionChecker
+from executive.motion.ik import line_starts
 from executive.motion.linear import line_trajectory
 from executive.motion.trajectory import Trajectory
 from executive.outcome import Outcome, Reason
@@ -167,7 +168,7 @@ class Motions:
         the station). A pose has several joint solutions (shoulder, elbow, wrist branches) and the
         line that follows is clear from some only: a way of carrying is taken only if that line is
         clear from the configuration it ends in (:meth:`_line_clear`); the upright RRT* is aimed at a
-        branch the line is clear from (:meth:`_line_starts`).
+        branch the line is clear from (:func:`~executive.motion.ik.line_starts`).
 
         A plain joint-space RRT* path turns the wrist between its ends, and the tool's
         orientation with it: with an open beaker of liquid that is a spill. So a carry is first
@@ -201,7 +202,9 @@ class Motions:
             # the slice's goal nearest the start is on a branch the next line is blocked from: aim at one it is clear from
             first = f"upright carry ends on a branch the next line is blocked from ({why})"
             out, traj = Outcome.fail(Reason.IN_COLLISION, first), None
-            for q_hint in self._line_starts(X_goal, then):
+            starts = line_starts(self.kin, X_goal, then, near=self.q_hold, checker=self.checker(),
+                                 cfg=self.task.planning.ik, seed=_seed(self.streams.ik), restarts=LINE_START_SEEDS)
+            for q_hint in starts:
                 out, traj = planner.plan(self.q_hold, X_goal, q_hint=q_hint, dt=self.dt)
                 if traj is not None and (why := self._line_clear(traj.q[-1], then)) is None:
                     break
@@ -251,25 +254,6 @@ class Motions:
         the model the line will be checked in (the cell as it is now, the held vessel's)."""
         out, _ = cartesian_path(self.kin, q, X_next, checker=self.checker(), cfg=self.task.planning.ik)
         return None if out.success else out.detail
-
-    def _line_starts(self, X_start: np.ndarray, X_next: np.ndarray, *, wanted: int = 2) -> list[np.ndarray]:
-        """Joint solutions of ``X_start`` (other branches) from which the line to ``X_next`` is clear, nearest the
-        arm's posture first; IK restarts from the task's own stream."""
-        cfg = self.task.planning.ik
-        checker = self.checker()
-        rng = np.random.default_rng(_seed(self.streams.ik))
-        lo, hi = self.kin.model.lowerPositionLimit, self.kin.model.upperPositionLimit
-        found: list[np.ndarray] = []
-        for _ in range(LINE_START_SEEDS):
-            q0 = rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi))
-            out, q = solve_ik(self.kin, X_start, q0, checker=checker, cfg=cfg.model_copy(update={"seeds": 1}))
-            if q is None or any(float(np.max(np.abs(q - f))) < 1e-2 for f in found):
-                continue
-            found.append(q)
-        ref = self.q_hold
-        found.sort(key=lambda q: float(np.linalg.norm(q - ref)))
-        clear = [q for q in found if self._line_clear(q, X_next) is None]
-        return clear[:wanted]
 
     def _carry_lines(self, goals: list[np.ndarray], check: CycleCheck | None,
                      then: np.ndarray | None = None) -> Outcome | None:

@@ -31,7 +31,7 @@ from executive.outcome import Outcome, Reason
 from executive.sim.model import ArmModel
 from executive.task.motion import IKConfig
 
-__all__ = ["solve_ik", "cartesian_path", "pose", "track_pose"]
+__all__ = ["solve_ik", "cartesian_path", "line_starts", "pose", "track_pose"]
 
 _TWO_PI = 2 * math.pi
 
@@ -252,6 +252,32 @@ def cartesian_path(arm: ArmModel, q_start: np.ndarray, X_goal: np.ndarray, *, ch
         q = qn
         path.append(q.copy())
     return Outcome.ok(f"{L * 1000:.0f} mm line in {n} steps", length_m=L, waypoints=n + 1), np.array(path)
+
+
+def line_starts(arm: ArmModel, X_start: np.ndarray, X_next: np.ndarray, *, near: np.ndarray, checker,
+                cfg: IKConfig = IKConfig(), seed: int = 0, restarts: int = 24, wanted: int = 2) -> list[np.ndarray]:
+    """Joint solutions of ``X_start`` from which the straight line to ``X_next`` is clear, nearest ``near`` first.
+
+    A pose has up to eight (shoulder, elbow, wrist branches), and a line is clear from some only: from the wrong
+    one a short line into an enclosure can swing the upper arm through the bench. ``restarts`` random IK restarts
+    (from ``seed``) find the reachable branches; each distinct collision-free one is tried with
+    :func:`cartesian_path`; at most ``wanted`` are returned.
+    """
+    s = _solver(arm, cfg)
+    oMg = pin.SE3(np.asarray(X_start, dtype=float))
+    rng = np.random.default_rng(seed)
+    ref = np.asarray(near, dtype=float)
+    found: list[np.ndarray] = []
+    for _ in range(restarts):
+        q, _, _, ok = s.run(rng.uniform(np.maximum(s.lo, -math.pi), np.minimum(s.hi, math.pi)), oMg)
+        if not ok:
+            continue
+        q = s.wrap_near(q, ref)
+        if any(float(np.max(np.abs(q - f))) < 1e-2 for f in found) or checker.first_collision(q) is not None:
+            continue
+        found.append(q)
+    found.sort(key=lambda q: float(np.linalg.norm(q - ref)))
+    return [q for q in found if cartesian_path(arm, q, X_next, checker=checker, cfg=cfg)[0].success][:wanted]
 
 
 @lru_cache(maxsize=8)
