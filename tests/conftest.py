@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from executive.sim.scene import SceneLayout, build_scene
@@ -39,3 +40,14 @@ def sim_spec() -> SimSpec:
 @pytest.fixture(scope="session")
 def layout() -> SceneLayout:
     return build_scene(scene_spec())
+
+
+def look_at(target: np.ndarray, eye: np.ndarray) -> np.ndarray:
+    """OpenCV's optical frame at ``eye`` looking at ``target``, image down as close to world down as it can be."""
+    z = (target - eye) / np.linalg.norm(target - eye)
+    y = np.array([0.0, 0.0, -1.0]) - (np.array([0.0, 0.0, -1.0]) @ z) * z
+    y /= np.linalg.norm(y)
+    X = np.eye(4)
+    X[:3, :3] = np.column_stack([np.cross(y, z), y, z])
+    X[:3, 3] = eye
+    return X

@@ -22,20 +22,9 @@ from executive.sim.scene import build_scene
 from executive.sim.tags import holder_tags, station_tags
 from executive.task.spec import load_task
 
-from conftest import DEFAULT_TASK
+from conftest import DEFAULT_TASK, look_at
 
 CAM = D405
-
-
-def _look(target: np.ndarray, eye: np.ndarray) -> np.ndarray:
-    """OpenCV's optical frame at ``eye`` looking at ``target``, image down as close to world down as it can be."""
-    z = (target - eye) / np.linalg.norm(target - eye)
-    y = np.array([0.0, 0.0, -1.0]) - (np.array([0.0, 0.0, -1.0]) @ z) * z
-    y /= np.linalg.norm(y)
-    X = np.eye(4)
-    X[:3, :3] = np.column_stack([np.cross(y, z), y, z])
-    X[:3, 3] = eye
-    return X
 
 
 def _views(tags, X_WO, cameras, sigma_px, rng):
@@ -62,8 +51,8 @@ def _setups(task, layout):
     holder = {t.id: t for t in holder_tags(task.scene)}
     c_s = np.mean([(layout.X_WS @ t.X_OT)[:3, 3] for t in front.values()], axis=0)
     c_h = np.mean([(layout.X_WH @ t.X_OT)[:3, 3] for t in holder.values()], axis=0)
-    station = (front, layout.X_WS, [_look(c_s + [0, s, 0], c_s + [-0.30, s, -0.12]) for s in (-0.04, 0.04)])
-    held = (holder, layout.X_WH, [_look(c_h + [0, s, 0], c_h + [-0.30, s, 0.09]) for s in (-0.04, 0.04)])
+    station = (front, layout.X_WS, [look_at(c_s + [0, s, 0], c_s + [-0.30, s, -0.12]) for s in (-0.04, 0.04)])
+    held = (holder, layout.X_WH, [look_at(c_h + [0, s, 0], c_h + [-0.30, s, 0.09]) for s in (-0.04, 0.04)])
     return station, held
 
 

@@ -19,7 +19,7 @@ from executive.sim.tags import holder_tags, marker_image, station_tags
 from executive.sim.world import World
 from executive.task.spec import load_task
 
-from conftest import DEFAULT_TASK
+from conftest import DEFAULT_TASK, look_at
 
 CAM = D405
 
@@ -44,17 +44,6 @@ def open_cell():
     task, layout, world = _cell(0.3)
     with world:
         yield task, layout, world
-
-
-def _look(target: np.ndarray, eye: np.ndarray) -> np.ndarray:
-    """OpenCV's optical frame at ``eye`` looking at ``target``, image down as close to world down as it can be."""
-    z = (target - eye) / np.linalg.norm(target - eye)
-    y = np.array([0.0, 0.0, -1.0]) - (np.array([0.0, 0.0, -1.0]) @ z) * z
-    y /= np.linalg.norm(y)
-    X = np.eye(4)
-    X[:3, :3] = np.column_stack([np.cross(y, z), y, z])
-    X[:3, 3] = eye
-    return X
 
 
 def _render(world: World, X_WC: np.ndarray, rng: np.random.Generator | None = None):
@@ -83,7 +72,7 @@ def test_the_render_puts_a_point_where_the_pinhole_model_says_to_a_tenth_of_a_pi
     tags, centre = _front(layout, task)
     errors = []
     for dx in (-0.02, 0.0, 0.03):
-        X = _look(centre, centre + np.array([-0.32 + dx, 0.01, -0.10]))
+        X = look_at(centre, centre + np.array([-0.32 + dx, 0.01, -0.10]))
         rgb, _ = _render(world, X)
         for d in detect(rgb, list(tags)):
             errors.append(d.corners - _project(X, (layout.X_WS @ np.c_[tags[d.id].corners(), np.ones(4)].T).T[:, :3]))
@@ -108,7 +97,7 @@ def test_the_station_is_localised_from_its_tags_to_a_millimetre_and_a_fifth_of_a
     rng = np.random.default_rng(3)
     views = []
     for shift in (-0.04, 0.04):
-        X = _look(centre + np.array([0.0, shift, 0.0]), centre + np.array([-0.30, shift, -0.12]))
+        X = look_at(centre + np.array([0.0, shift, 0.0]), centre + np.array([-0.30, shift, -0.12]))
         views.append(View(detect(_render(world, X, rng)[0], list(tags)), X, CAM.K))
     prior = planar(0.008, -0.009, math.radians(1.2)) @ layout.X_WS
     fit = fit_planar(views, tags, prior, max_reprojection_px=1.5)
@@ -124,7 +113,7 @@ def test_one_tag_gives_a_six_dof_pose_by_ippe_within_a_few_millimetres(cell):
     tags, centre = _front(layout, task)
     one = {1: tags[1]}
     c = (layout.X_WS @ tags[1].X_OT)[:3, 3]
-    X = _look(c, c + np.array([-0.25, 0.0, -0.06]))
+    X = look_at(c, c + np.array([-0.25, 0.0, -0.06]))
     X_WO, rms, n = view_pose(View(detect(_render(world, X)[0], [1]), X, CAM.K), one)
     assert n == 1 and rms < 1.0
     assert np.linalg.norm(X_WO[:3, 3] - layout.X_WS[:3, 3]) < 0.006
@@ -137,7 +126,7 @@ def test_the_holder_is_found_from_its_tags_to_a_millimetre_and_a_fifth_of_a_degr
     centre = np.mean([(layout.X_WH @ t.X_OT)[:3, 3] for t in tags.values()], axis=0)
     rng = np.random.default_rng(5)
     views = [View(detect(_render(world, X, rng)[0], list(tags)), X, CAM.K)
-             for X in (_look(centre, centre + np.array([-0.20, s, 0.20])) for s in (-0.04, 0.04))]
+             for X in (look_at(centre, centre + np.array([-0.20, s, 0.20])) for s in (-0.04, 0.04))]
     prior = planar(-0.004, 0.006, math.radians(0.5)) @ layout.X_WH
     fit = fit_planar(views, tags, prior, max_reprojection_px=1.5)
     assert fit is not None and fit.tags == 3
@@ -149,7 +138,7 @@ def test_a_view_without_the_tags_gives_no_estimate(cell):
     """Looking away from every tag: nothing to fit, and the fit says so instead of returning the prior."""
     task, layout, world = cell
     tags, centre = _front(layout, task)
-    X = _look(centre + np.array([0.0, 0.0, 1.0]), centre + np.array([-0.3, 0.0, 0.6]))  # at the ceiling
+    X = look_at(centre + np.array([0.0, 0.0, 1.0]), centre + np.array([-0.3, 0.0, 0.6]))  # at the ceiling
     assert fit_planar([View(detect(_render(world, X)[0], list(tags)), X, CAM.K)], tags, layout.X_WS,
                       max_reprojection_px=1.5) is None
 
@@ -160,7 +149,7 @@ def test_the_vessel_is_found_in_a_noisy_depth_image_to_half_a_millimetre(open_ce
     task, layout, world = open_cell
     v = layout.vessel_home_W
     target = v + np.array([0.0, 0.0, 0.05])
-    X = _look(target, target + np.array([-0.22, 0.02, 0.13]))
+    X = look_at(target, target + np.array([-0.22, 0.02, 0.13]))
     _, z = _render(world, X)
     noise = CameraNoise()
     rng = np.random.default_rng(11)
@@ -179,7 +168,7 @@ def test_an_empty_floor_is_no_vessel(open_cell):
     task, layout, world = open_cell
     v = layout.vessel_home_W + np.array([0.0, 0.12, 0.0])  # 12 cm aside: only the floor and the wall
     target = v + np.array([0.0, 0.0, 0.05])
-    X = _look(target, target + np.array([-0.22, 0.0, 0.13]))
+    X = look_at(target, target + np.array([-0.22, 0.0, 0.13]))
     _, z = _render(world, X)
     spec = task.scene.vessel
     assert find_vessel(z.astype(np.float32), CAM.K, X, prior_xy=v[:2], floor_z=v[2], radius=spec.radius,

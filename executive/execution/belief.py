@@ -164,8 +164,7 @@ class Belief:
         else:
             C_prior = A @ self.base_cov @ A.T + M
             gain = C_prior[:, m] @ np.linalg.inv(C_prior[np.ix_(m, m)] + R)
-            offset = np.zeros(3)
-            offset[:] = gain @ np.array(fit.offset)[m]
+            offset = gain @ np.array(fit.offset)[m]
             C = C_prior - gain @ C_prior[m, :]
             correction = planar_delta(X_WO, apply_about(X_WO, offset))
         self.correct_base(correction, t, seen=seen)

@@ -54,9 +54,6 @@ STOP_TIME = 0.15
 RESUMES = 2
 #: s; the robot waits this long at such a stop, listening, before it resumes: past a brush's 0.05–0.2 s
 RESUME_WAIT = 0.5
-#: IK restarts that look for the other joint solutions of a carry's goal when the line after it is blocked from
-#: the one the carry reaches (the UR5e has up to 8 branches; 24 random restarts find the reachable ones)
-LINE_START_SEEDS = 24
 
 
 def _seed(rng: np.random.Generator) -> int:
@@ -203,7 +200,7 @@ class Motions:
             first = f"upright carry ends on a branch the next line is blocked from ({why})"
             out, traj = Outcome.fail(Reason.IN_COLLISION, first), None
             starts = line_starts(self.kin, X_goal, then, near=self.q_hold, checker=self.checker(),
-                                 cfg=self.task.planning.ik, seed=_seed(self.streams.ik), restarts=LINE_START_SEEDS)
+                                 cfg=self.task.planning.ik, seed=_seed(self.streams.ik))
             for q_hint in starts:
                 out, traj = planner.plan(self.q_hold, X_goal, q_hint=q_hint, dt=self.dt)
                 if traj is not None and (why := self._line_clear(traj.q[-1], then)) is None:
