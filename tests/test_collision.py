@@ -120,3 +120,31 @@ def test_penetration_is_how_far_a_configuration_went_into_the_padded_model(lab):
     _, q = solve_ik(arm, pose(p0 + layout.approach_W * (first + 0.004), R), q)
     depth, pair = checker.penetration(q)
     assert depth == pytest.approx(0.004, abs=6e-4) and "station.sash" in pair
+
+
+def test_a_cell_margin_widens_the_scene_on_the_floor_not_in_height(lab):
+    # the odometry's error moves the cell in the plane; the floor is level, so the bench top stays where it is
+    _, layout = lab
+    plain, wide = CollisionChecker(layout), CollisionChecker(layout, cell_margin=0.05)
+    grown = 0
+    for a, b in zip(plain.geom.geometryObjects, wide.geom.geometryObjects):
+        if a.name.startswith("bench.") and hasattr(a.geometry, "halfSide"):
+            assert np.allclose(b.geometry.halfSide - a.geometry.halfSide, [0.05, 0.05, 0.0])
+            grown += 1
+    assert grown >= 1
+
+
+def test_clearance_is_positive_exactly_where_the_arm_is_clear_of_the_scene(lab):
+    # the cell margin is capped by the start's clearance: its sign must agree with the scene pairs' verdict
+    spec, layout = lab
+    c = CollisionChecker(layout)
+    home = np.array(spec.robot.home)
+    assert c.clearance(home) > 0.0
+    assert CollisionChecker(layout, cell_margin=0.9 * c.clearance(home)).is_valid(home)
+    touching = 0
+    for q in np.random.default_rng(2).uniform(-np.pi, np.pi, (150, 6)):
+        scene_hit = any("." in b for _, b in c.colliding_pairs(q))  # scene links are named body.link
+        d = c.clearance(q)
+        assert (d <= 0.0) == scene_hit, (d, c.colliding_pairs(q))
+        touching += scene_hit
+    assert 10 < touching < 150

@@ -185,3 +185,26 @@ def test_a_transit_whose_timed_path_met_the_padding_is_planned_again_with_its_ed
         ep.close()
     assert out.success, out.detail
     assert steps == [task.planning.max_point_step, task.planning.max_point_step / motions.RETRY_REFINE]
+
+
+def test_after_a_drive_the_cell_is_widened_by_the_spread_but_never_around_where_the_arm_stands():
+    """Until a look the planner keeps SPREAD_SIGMAS of the odometry's spread from the believed cell, capped by how
+    far the arm stands clear of it: a margin it were already inside would make every plan invalid_start."""
+    from executive.execution import episode as E
+
+    task = load_task(DEFAULT_TASK)
+    ep = Episode(task)
+    try:
+        assert ep.cell_margin() == 0.0  # docked by the map: no prior to widen by
+        clear = ep.checker().clearance(ep.q_hold)
+        ep.belief.base_cov = np.diag(np.square([0.002, 0.002, 0.001]))
+        pose = (*task.scene.robot.base_xy, task.scene.robot.base_yaw)
+        ep.belief.drove(pose, travel=0.5, drift=0.012)  # a short drive: 6 mm 1 σ, well inside the clearance
+        want = E.SPREAD_SIGMAS * ep.belief.unseen_spread(E.REACH)
+        assert ep.cell_margin() == pytest.approx(want, abs=1e-3)
+        assert ep.checker().cell_margin == ep.cell_margin()
+        ep.belief.drove(pose, travel=50.0, drift=0.012)  # 0.6 m 1 σ: capped where the arm stands
+        assert ep.cell_margin() == pytest.approx(clear - E.MARGIN_KEPT, abs=1e-3)
+        assert ep.checker().is_valid(ep.q_hold)
+    finally:
+        ep.close()

@@ -140,3 +140,21 @@ def test_after_a_drive_a_poorly_fixed_turn_is_weighed_against_the_odometrys_head
     # relative to the holder the heading is now known better than before; relative to the rest of the map, the
     # holder's own place on it (MAP_SIGMA) adds to that
     assert math.sqrt(b.base_cov[2, 2]) < math.hypot(prior_sd, MAP_SIGMA[2])
+
+
+def test_the_cells_spread_counts_only_after_a_drive_until_a_fixture_is_seen(layout):
+    """Docked by its LiDAR map the map is the only prior (no spread to widen the cell by); after a drive the
+    odometry's error is the spread, its worst direction plus the heading's swing at the reach; a look ends it."""
+    task, L = layout
+    b = Belief(task.scene)
+    assert b.unseen_spread(1.0) == 0.0
+    fit = _fit(L.X_WS, (0.002, 0.001, 0.0), (1e-4, 1e-4, 1e-3))
+    b.locate_base(fit, L.X_WS, 1.0, seen="station")
+    assert b.unseen_spread(1.0) == 0.0  # seen here: the arm works relative to the station
+    b.drove((0.0, -3.5, 0.0), travel=3.5, turn=0.5, drift=0.012)
+    C = b.base_cov
+    expected = math.sqrt(np.linalg.eigvalsh(C[:2, :2])[-1]) + 1.0 * math.sqrt(C[2, 2])
+    assert b.unseen_spread(1.0) == pytest.approx(expected)
+    assert b.unseen_spread(1.0) > 0.012 * 3.5  # at least the travel's own share
+    b.locate_base(fit, L.X_WS, 2.0, seen="station")
+    assert b.unseen_spread(1.0) == 0.0

@@ -191,6 +191,16 @@ class Belief:
                                                     "base_yaw": float(pose[2])})})
         self.localised.clear()
 
+    def unseen_spread(self, reach: float) -> float:
+        """How far (m, 1 σ, bounded above) a point of the cell within ``reach`` of the base may stand from where
+        the robot believes it, while nothing has been seen since a drive: the position's spread along its worst
+        direction plus the heading's swing at ``reach``. 0 before the first look (docked by the LiDAR map alone:
+        the map is the only prior) and once a fixture here was seen (the arm then works relative to it)."""
+        if self.base_cov is None or self.localised:
+            return 0.0
+        C = self.base_cov
+        return float(math.sqrt(max(np.linalg.eigvalsh(C[:2, :2])[-1], 0.0)) + reach * math.sqrt(max(C[2, 2], 0.0)))
+
     def place_holder(self, X_WH: np.ndarray, correction: tuple[float, float, float], t: float) -> None:
         """The holder was seen at ``X_WH`` (its frame, (4, 4), in the believed world)."""
         self._update(self._with("holder", xy=(float(X_WH[0, 3]), float(X_WH[1, 3])), yaw=_yaw_of(X_WH[:3, :3])))

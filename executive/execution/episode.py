@@ -68,6 +68,11 @@ from executive.task.spec import TaskSpec
 __all__ = ["Episode", "CycleCheck", "Streams"]
 
 CHECKERS_KEPT = 6  #: collision models of recent cell states the episode keeps (≈ 4 MB each)
+#: After a drive, before a look, the planner keeps the arm this many σ of the belief's spread from the cell
+#: (:meth:`Episode.cell_margin`): at 2 σ a docking error beyond it is a 1-in-20 event per axis [chosen]
+SPREAD_SIGMAS = 2.0
+REACH = 1.0  #: m; the farthest the arm's shapes come from the base: the UR5e's 0.85 m reach, the Hand-E and a vessel
+MARGIN_KEPT = 0.002  #: m; the arm keeps this clear of a widened cell where a motion begins [chosen]
 
 
 @dataclass(frozen=True, slots=True)
@@ -160,6 +165,7 @@ class Episode(Motions):
         self._in_hand: np.ndarray | None = None  # the camera's last look at the vessel in the fingers
         self.grasps: Grasps | None = None  #: the run's chosen grasps (made by the first grasp sub-state)
         self._checkers: dict[tuple, CollisionChecker] = {}
+        self._margin = (-1, 0.0)  # (belief version, cell margin m): :meth:`cell_margin`
         self._carry_failure = Outcome.fail(Reason.NO_PLAN, "no upright carry path")
         self.controller.reset()
 
@@ -246,7 +252,8 @@ class Episode(Motions):
         else:
             vessel, attached = (None if b.vessel_W is None else tuple(np.round(b.vessel_W, 3))), None
         fingers = round(self.robot.gripper.position(), 3)
-        key = (b.version, opening, vessel, attached is not None, allowed, fingers)
+        margin = self.cell_margin()
+        key = (b.version, opening, vessel, attached is not None, allowed, fingers, margin)
         if key in self._checkers:
             self._checkers[key] = self._checkers.pop(key)  # most recently used last
         else:
@@ -255,8 +262,22 @@ class Episode(Motions):
             self._checkers[key] = CollisionChecker(
                 self.layout, sash_opening=opening, vessel_W=None if vessel is None else np.array(vessel),
                 attached=attached, finger_opening=fingers, padding=self.task.planning.padding, allowed=allowed,
-                learned=tuple(b.learned))
+                learned=tuple(b.learned), cell_margin=margin)
         return self._checkers[key]
+
+    def cell_margin(self) -> float:
+        """How far (m) the planner keeps the arm from the believed cell beyond its padding: after a drive, until a
+        fixture is seen, :data:`SPREAD_SIGMAS` times the belief's spread within the arm's reach
+        (:meth:`~executive.execution.belief.Belief.unseen_spread`), but no more than the arm stands clear of it
+        where that began (a margin it is already inside would leave it nowhere to go). Fixed for a belief."""
+        if self._margin[0] != self.belief.version:
+            want = SPREAD_SIGMAS * self.belief.unseen_spread(REACH)
+            if want > 0.0:
+                self._margin = (self.belief.version, 0.0)  # the plain model for the clearance below
+                clear = self.checker().clearance(self.q_hold) - MARGIN_KEPT
+                want = math.floor(min(want, clear) * 1e3) / 1e3  # whole millimetres: a few models, not one per pose
+            self._margin = (self.belief.version, max(want, 0.0))
+        return self._margin[1]
 
     def feel(self, seconds: float, *, monitored: bool) -> tuple[Outcome, np.ndarray | None, np.ndarray, np.ndarray]:
         """Hold still ``seconds`` after the robot's stop and listen to what the contact goes on exerting.

@@ -17,7 +17,9 @@ takes the vessel from the station it finds it in a depth image
 arrival, with an empty hand; the later steps' ``localise`` is an instant no-op.
 
 Look poses are chosen in the believed cell, then planned and collision-checked like any
-transit, and a look is a side trip: the arm goes back to where it was, so the step plans on
+transit — after a drive, until the first fixture is seen, in a cell widened by twice the odometry's
+spread, at most as far as the arm stood clear of it (:meth:`~executive.execution.episode.Episode.cell_margin`:
+a look's move met the station's frame 57 mm from where it was believed) — and a look is a side trip: the arm goes back to where it was, so the step plans on
 from there as it would without looking. The look poses: the camera (beside the Hand-E, :mod:`executive.sim.camera`) stands ``standoff``
 metres in front of the tags, below (the header's) or above (the holder's) them so that they are
 seen at an angle — the tags' height in the image then fixes their range, which a head-on view

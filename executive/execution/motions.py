@@ -407,6 +407,8 @@ def _shortfall(out: Outcome, planned: CollisionChecker, q_rows: np.ndarray) -> O
     extra = {"clearance_shortfall_mm": depth * 1e3, "clearance_padding_mm": planned.padding * 1e3}
     if pair:
         extra["clearance_shortfall_pair"] = pair
+    if planned.cell_margin > 0:  # planned before a look after a drive (Episode.cell_margin)
+        extra["clearance_cell_margin_mm"] = planned.cell_margin * 1e3
     return dataclasses.replace(out, metrics={**out.metrics, **extra})
 
 

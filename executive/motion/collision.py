@@ -13,8 +13,9 @@ held vessel, fingers and gripped handle — are removed with ``allowed``.
 
 Padding: robot shapes (boxes and cylinders) are grown by ``padding`` metres, a held vessel's
 radius by ``padding`` + :data:`HELD_MARGIN` (what the in-hand look and a tilt in the fingers
-leave); the scene is exact. A configuration is valid if no padded robot shape touches the scene or another
-robot shape. A broad phase (coal's dynamic AABB tree) prunes the pairs before the narrow
+leave); the scene is exact unless a ``cell_margin`` widens it: where the robot is not yet sure where the
+cell stands (after a drive, before a look), each scene shape grows by that much horizontally (its height is known:
+the floor is level). A configuration is valid if no padded robot shape touches the scene or another robot shape. A broad phase (coal's dynamic AABB tree) prunes the pairs before the narrow
 phase; the first collision ends the query.
 """
 
@@ -103,6 +104,19 @@ def _inflate(geom: coal.CollisionGeometry, p: float) -> coal.CollisionGeometry:
     raise TypeError(f"cannot pad a {type(geom).__name__}")
 
 
+def _widen(geom: coal.CollisionGeometry, R: np.ndarray, p: float) -> coal.CollisionGeometry:
+    """The shape (placed with rotation ``R``) grown by ``p`` metres horizontally: each of its axes by ``p`` times
+    its horizontal share, so an upright box keeps its height (boxes and cylinders; a cylinder's radius by ``p``)."""
+    if p <= 0:
+        return geom
+    horizontal = np.sqrt(np.clip(1.0 - np.square(np.asarray(R)[2, :]), 0.0, 1.0))  # per local axis
+    if isinstance(geom, coal.Box):
+        return coal.Box(*(2 * (geom.halfSide + p * horizontal)))
+    if isinstance(geom, coal.Cylinder):
+        return coal.Cylinder(geom.radius + p, 2 * (geom.halfLength + p * horizontal[2]))
+    raise TypeError(f"cannot widen a {type(geom).__name__}")
+
+
 class CollisionChecker:
     """Is a joint configuration free of collision, in a fixed scene state?
 
@@ -117,12 +131,16 @@ class CollisionChecker:
         allowed: extra (robot-name prefix, other-name prefix) pairs never checked;
             ``VESSEL_HELD`` is added when ``attached`` is given.
         learned: boxes added to the scene (an obstacle unknown to the task, found by a contact).
+        cell_margin: every scene shape (learned boxes included) grown by this horizontally (m): how far the cell
+            may stand from where the robot believes it.
     """
 
     def __init__(self, layout: SceneLayout, *, sash_opening: float = 0.0, vessel_W: np.ndarray | None | str = "default",
                  attached: Attached | None = None, finger_opening: float = FINGER_OPEN, padding: float = 0.003,
-                 allowed: Iterable[tuple[str, str]] = (), learned: Iterable[LearnedBox] = ()) -> None:
+                 allowed: Iterable[tuple[str, str]] = (), learned: Iterable[LearnedBox] = (),
+                 cell_margin: float = 0.0) -> None:
         self.layout = layout
+        self.cell_margin = float(cell_margin)
         self.sash_opening = float(sash_opening)
         self.padding = float(padding)
         full = full_model()
@@ -159,11 +177,13 @@ class CollisionChecker:
             for k, go in enumerate(g.geometryObjects):
                 link = go.name.rsplit("_", 1)[0]
                 nm = f"{name}.{link}#{k}"
-                scene_ids.append(geom.addGeometryObject(pin.GeometryObject(nm, 0, 0, X_WB * gd.oMg[k], go.geometry)))
+                M = X_WB * gd.oMg[k]
+                scene_ids.append(geom.addGeometryObject(pin.GeometryObject(
+                    nm, 0, 0, M, _widen(go.geometry, M.rotation, self.cell_margin))))
         for k, box in enumerate(learned):  # what unplanned contacts revealed (scene objects named learned.box#k)
             scene_ids.append(geom.addGeometryObject(pin.GeometryObject(
                 f"learned.box#{k}", 0, 0, pin.SE3(np.eye(3), np.asarray(box.center, float)),
-                coal.Box(*(2.0 * np.asarray(box.half_size, float))))))
+                _widen(coal.Box(*(2.0 * np.asarray(box.half_size, float))), np.eye(3), self.cell_margin))))
         if attached is not None:
             tcp = model.getFrameId(TCP_FRAME)
             f = model.frames[tcp]
@@ -188,6 +208,7 @@ class CollisionChecker:
             for j in scene_ids:
                 if not is_allowed(self._names[i], self._names[j]):
                     pairs.append((i, j))
+        self._n_scene_pairs = len(pairs)  # the first pairs added below: robot × scene
         self_pairs = []
         for a, i in enumerate(robot_ids):
             for j in robot_ids[a + 1:]:
@@ -269,6 +290,13 @@ class CollisionChecker:
                 if d > depth:
                     depth, pair = d, f"{self.link_name(cp.first)} – {self.link_name(cp.second)}"
         return depth, pair
+
+    def clearance(self, q: np.ndarray) -> float:
+        """How far (m) the robot's padded shapes (the held vessel's included) stand from the scene at ``q``: the
+        smallest distance over the robot × scene pairs checked (negative in contact; self pairs do not count)."""
+        pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata, q)
+        return min((pin.computeDistance(self.geom, self.gdata, k).min_distance for k in range(self._n_scene_pairs)),
+                   default=float("inf"))
 
     def colliding_pairs(self, q: np.ndarray) -> list[tuple[str, str]]:
         """Every colliding pair at ``q``, link by link (the robot's link or ``held``, the other's ``body.link``):
