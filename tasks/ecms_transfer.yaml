@@ -73,12 +73,15 @@ plant:                      # how the simulated robot differs from the controlle
   delay_cycles: 1           # command reaches the joints one 1 ms cycle late
 
 placement:                  # how the held vessel is set down (executive/execution/placement.py)
-  strategy: guarded         # the paper's `position` lowers to 0.5 mm above where the robot believes the
+  strategy: search          # the paper's `position` lowers to 0.5 mm above where the robot believes the
                             # socket floor is; the camera's look at the vessel in the fingers is good to
                             # 0.5 mm (1 σ), so about one set-down in six meets the floor while the line still
                             # moves, and some strike it (42.7 and 49.6 N on the glass in 2 of 100 scenes). A lab
                             # sets glass down as a force task: slow near the support, stopped by the wrist
-                            # F/T sensor when the support takes the vessel's weight, never pushed through a rim
+                            # F/T sensor when the support takes the vessel's weight, never pushed through a rim.
+                            # The holder is seen after a 3.5 m drive, level, with the vessel in hand: range is
+                            # that look's weak direction, and 1.6 mm of it met the rim of a 2.4 mm clearance.
+                            # On a rim, `search` lifts 1 mm and spirals onto the socket
 
 safety:
   vessel_tilt_deg: 10.0
