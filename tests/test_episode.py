@@ -208,3 +208,35 @@ def test_after_a_drive_the_cell_is_widened_by_the_spread_but_never_around_where_
         assert ep.checker().is_valid(ep.q_hold)
     finally:
         ep.close()
+
+
+def test_a_widened_cell_that_leaves_no_look_pose_is_narrowed_until_one_is_reached(monkeypatch):
+    """ECMS episode 12: the widened cell left the station's look no pose the arm could plan to (not_localised);
+    the same look in the plain cell had succeeded. The margin is halved, then dropped, and the look tried again."""
+    from executive.execution import episode as E
+    from executive.execution import localise as L
+
+    task = load_task(DEFAULT_TASK)
+    ep = Episode(task)
+    tried = []
+
+    def look(e, fixture):
+        if fixture == "station":
+            tried.append(e.cell_margin())
+        if e.cell_margin() > 0.0:
+            return Outcome.fail(Reason.NOT_LOCALISED, "no look pose the arm reaches", unreached=6)
+        return Outcome.ok("seen")
+
+    monkeypatch.setattr(L, "_localise_fixture", look)
+    try:
+        ep.belief.base_cov = np.diag(np.square([0.002, 0.002, 0.001]))
+        ep.belief.drove((*task.scene.robot.base_xy, task.scene.robot.base_yaw), travel=3.5, drift=0.012)
+        ep.step_name = task.labels[0]
+        out = L.localise(ep)
+    finally:
+        ep.close()
+    assert out.success, out.detail
+    assert tried[0] > 2 * E.MARGIN_FLOOR and tried[-1] == 0.0
+    assert all(b <= a / 2 + 1e-9 for a, b in zip(tried, tried[1:]))  # each try in a cell at most half as wide
+    assert all(m >= E.MARGIN_FLOOR for m in tried[:-1])
+    assert out.metrics["station.cell_margin_mm"] == 0.0

@@ -73,6 +73,7 @@ CHECKERS_KEPT = 6  #: collision models of recent cell states the episode keeps (
 SPREAD_SIGMAS = 2.0
 REACH = 1.0  #: m; the farthest the arm's shapes come from the base: the UR5e's 0.85 m reach, the Hand-E and a vessel
 MARGIN_KEPT = 0.002  #: m; the arm keeps this clear of a widened cell where a motion begins [chosen]
+MARGIN_FLOOR = 0.01  #: m; a margin narrowed below this is dropped: the planning padding covers tracking [chosen]
 
 
 @dataclass(frozen=True, slots=True)
@@ -277,6 +278,13 @@ class Episode(Motions):
                 clear = self.checker().clearance(self.q_hold) - MARGIN_KEPT
                 want = math.floor(min(want, clear) * 1e3) / 1e3  # whole millimetres: a few models, not one per pose
             self._margin = (self.belief.version, max(want, 0.0))
+        return self._margin[1]
+
+    def narrow_cell_margin(self) -> float:
+        """Halve the cell margin for this belief (to 0 below :data:`MARGIN_FLOOR`), and return it: a widened cell
+        that leaves a look no pose to reach is a preference given up, not a reason to fail."""
+        m = self.cell_margin() / 2
+        self._margin = (self.belief.version, math.floor(m * 1e3) / 1e3 if m >= MARGIN_FLOOR else 0.0)
         return self._margin[1]
 
     def feel(self, seconds: float, *, monitored: bool) -> tuple[Outcome, np.ndarray | None, np.ndarray, np.ndarray]:

@@ -17,9 +17,8 @@ takes the vessel from the station it finds it in a depth image
 arrival, with an empty hand; the later steps' ``localise`` is an instant no-op.
 
 Look poses are chosen in the believed cell, then planned and collision-checked like any
-transit — after a drive, until the first fixture is seen, in a cell widened by twice the odometry's
-spread, at most as far as the arm stood clear of it (:meth:`~executive.execution.episode.Episode.cell_margin`:
-a look's move met the station's frame 57 mm from where it was believed) — and a look is a side trip: the arm goes back to where it was, so the step plans on
+transit (after a drive, until a fixture is seen, in a cell widened by the odometry's spread, narrowed if
+it leaves no look pose: :meth:`~executive.execution.episode.Episode.cell_margin`), and a look is a side trip: the arm goes back to where it was, so the step plans on
 from there as it would without looking. The look poses: the camera (beside the Hand-E, :mod:`executive.sim.camera`) stands ``standoff``
 metres in front of the tags, below (the header's) or above (the holder's) them so that they are
 seen at an angle — the tags' height in the image then fixes their range, which a head-on view
@@ -280,7 +279,7 @@ def look_until_fitted(ep: Episode, g: TagGroup, fit: Callable[[list[View], float
         return Outcome.fail(Reason.NOT_LOCALISED, f"{why.detail} (the last of {looked} look(s), {tried} pose(s) "
                             f"tried, {cut_total} tags cut by the held vessel)", **why.metrics)
     return Outcome.fail(Reason.NOT_LOCALISED, f"no look pose at the {g.fixture}'s tags the arm reaches "
-                                              f"({tried} tried; last: {why.reason.value}: {why.detail})")
+                                              f"({tried} tried; last: {why.reason.value}: {why.detail})", unreached=tried)
 
 
 def fit_group(ep: Episode, g: TagGroup, views: list[View]):
@@ -377,7 +376,13 @@ def localise(ep: Episode) -> Outcome:
     details = []
     q0 = ep.q_hold.copy()
     for f in todo:
+        widened = margin = ep.cell_margin()
         out = _localise_fixture(ep, f)
+        while not out.success and "unreached" in out.metrics and margin > 0.0:  # the widened cell left no pose
+            margin = ep.narrow_cell_margin()
+            out = _localise_fixture(ep, f)
+        if widened > 0.0:
+            metrics[f"{f}.cell_margin_mm"] = margin * 1e3
         metrics.update({f"{f}.{k}": v for k, v in out.metrics.items()})
         if not out.success:
             return Outcome.fail(out.reason, out.detail, **metrics)
