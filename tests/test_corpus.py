@@ -219,37 +219,41 @@ def test_the_corpus_holds_at_least_80_files_each_with_an_expected_message():
     assert len(files) >= 80
 
 
+def _refused(path: Path) -> tuple[str, float, int]:
+    """(SpecError message, CPU seconds, peak traced bytes) of loading ``path``, which must be refused.
+
+    The time is this process's CPU time, in a pass of its own: wall-clock time moves with whatever else the
+    machine runs, and tracemalloc's bookkeeping slows the allocations it counts several-fold.
+    """
+    t0 = time.process_time()
+    with pytest.raises(SpecError) as info:
+        load_task(path)
+    cpu_s = time.process_time() - t0
+    tracemalloc.start()
+    try:
+        with pytest.raises(SpecError):
+            load_task(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    return str(info.value), cpu_s, peak
+
+
 @pytest.mark.parametrize("name", sorted(CORPUS))
 def test_every_corpus_file_is_rejected_in_one_line_naming_the_key_path(name: str):
     """A user's mistake is theirs to fix: one SpecError line that says where and what, within 2 s and 200 MB."""
     path = CORPUS_DIR / f"{name}.yaml"
-    tracemalloc.start()
-    t0 = time.perf_counter()
-    try:
-        with pytest.raises(SpecError) as info:
-            load_task(path)
-    finally:
-        elapsed = time.perf_counter() - t0
-        _, peak = tracemalloc.get_traced_memory()
-        tracemalloc.stop()
-    _check_message(str(path), str(info.value), CORPUS[name])
-    assert elapsed < TIME_LIMIT_S and peak < MEMORY_LIMIT, (elapsed, peak)
+    message, cpu_s, peak = _refused(path)
+    _check_message(str(path), message, CORPUS[name])
+    assert cpu_s < TIME_LIMIT_S and peak < MEMORY_LIMIT, (cpu_s, peak)
 
 
 def test_every_generated_hostile_file_is_refused_in_bounded_time_and_memory(tmp_path: Path):
     """Size, alias, depth and node limits hold before anything large is built: ≤ 2 s and ≤ 200 MB each."""
     for name, (path, expect) in _hostile(tmp_path).items():
-        tracemalloc.start()
-        t0 = time.perf_counter()
-        try:
-            with pytest.raises(SpecError) as info:
-                load_task(path)
-        finally:
-            elapsed = time.perf_counter() - t0
-            _, peak = tracemalloc.get_traced_memory()
-            tracemalloc.stop()
-        _check_message(str(path), str(info.value), expect)
-        assert elapsed < TIME_LIMIT_S and peak < MEMORY_LIMIT, (name, elapsed, peak)
+        message, cpu_s, peak = _refused(path)
+        _check_message(str(path), message, expect)
+        assert cpu_s < TIME_LIMIT_S and peak < MEMORY_LIMIT, (name, cpu_s, peak)
 
 
 #: A sample through the CLI: one of each kind (reader, type, range, non-finite, layout, steps, hostile).
