@@ -156,3 +156,55 @@ def test_a_look_whose_tags_the_held_vessel_cut_moves_on_to_the_next_look_pose(mo
     monkeypatch.setattr(L, "look_sets", lambda ep, g: [[np.eye(4)]] * 4)
     out = L.look_until_fitted(Ep(), group, fit)
     assert out.success and fits == [2] and out.metrics["looks"] == 3 and out.metrics["tags_cut"] == 5  # both views with tags
+
+
+def _redock_case(monkeypatch, *, first: Reason, off_m: float, dock: str | None = "start",
+                 route: Reason = Reason.OK):
+    """``redocking`` around a move that first ends with ``first``, the localised base ``off_m`` beside ``dock``:
+    (the outcome, the calls made in order)."""
+    from types import SimpleNamespace
+
+    from executive.execution.steps import drive
+    from executive.outcome import Outcome
+
+    calls = []
+
+    def step(name, out):
+        return lambda *_: (lambda ep: calls.append(name) or out)
+
+    monkeypatch.setattr(drive, "stow", step("stow", Outcome.ok()))
+    monkeypatch.setattr(drive, "navigate", step("navigate", Outcome(route, "no path", {"docking_error_mm": 4.0})))
+    monkeypatch.setattr(drive, "localise", lambda ep: calls.append("localise") or Outcome.ok())
+    robot = SimpleNamespace(base_xy=(0.0, off_m), base_yaw=0.0)
+    ep = SimpleNamespace(dock=dock, belief=SimpleNamespace(scene=SimpleNamespace(robot=robot), localised={"station": 0}),
+                         task=SimpleNamespace(scene=SimpleNamespace(dock_pose=lambda name: (0.0, 0.0, 0.0))))
+    tries = iter([Outcome.fail(first, "the insertion line meets the bench") if first is not Reason.OK else Outcome.ok(),
+                  Outcome.ok("carried")])
+    out = drive.redocking(lambda ep: calls.append("move") or next(tries))(ep)
+    return out, calls
+
+
+def test_a_sub_state_with_no_way_from_where_the_drive_left_the_base_docks_again_and_tries_once_more(monkeypatch):
+    # ECMS episode 30: the drive back ended 68 mm beside the dock, and from there the insertion into the station swung
+    # the upper arm through the bench from every branch; docked again from the localised pose, the carry is clear
+    out, calls = _redock_case(monkeypatch, first=Reason.IN_COLLISION, off_m=0.068)
+    assert calls == ["move", "stow", "navigate", "localise", "move"]
+    assert out.success and "re-docked: the base stood 68.0 mm" in out.detail, out.detail
+    assert out.metrics["redocked_from_mm"] == pytest.approx(68.0) and out.metrics["redock_error_mm"] == 4.0
+
+
+@pytest.mark.parametrize("first, off_m, dock", [
+    (Reason.OK, 0.068, "start"),  # it found its way
+    (Reason.COLLISION, 0.068, "start"),  # it moved and met something: the judges' verdict, not a planning question
+    (Reason.IN_COLLISION, 0.068, None),  # no drive brought it here: the start pose is the map's
+    (Reason.IN_COLLISION, 0.005, "start"),  # it stands at its dock: docking again gives the arm no other workspace
+])
+def test_no_redock_when_it_moved_or_no_drive_brought_it_or_it_stands_at_its_dock(monkeypatch, first, off_m, dock):
+    out, calls = _redock_case(monkeypatch, first=first, off_m=off_m, dock=dock)
+    assert calls == ["move"] and out.reason is first
+
+
+def test_a_redock_the_base_has_no_way_into_keeps_the_first_failure(monkeypatch):
+    out, calls = _redock_case(monkeypatch, first=Reason.IN_COLLISION, off_m=0.068, route=Reason.NO_PLAN)
+    assert calls == ["move", "stow", "navigate"]
+    assert out.reason is Reason.IN_COLLISION and "not re-docked: no path" in out.detail

@@ -154,6 +154,7 @@ class Episode(Motions):
         self.loop = ControlLoop(self.plant, self.controller, self.log)
         self.q_hold = np.array(task.scene.robot.home, dtype=float)
         self.vessel_in_hand = False
+        self.dock: str | None = None  #: the dock the last drive ended at (None: no drive yet, the start pose)
         self.plan_time = 0.0  #: planning wall time accumulated by the current step (s)
         self.perception_time = 0.0  #: wall time the run spent on images (rendering, detection, fitting), s
         self.step_deadline = math.inf  #: simulated time the current step must end by (s)

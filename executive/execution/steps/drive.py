@@ -30,18 +30,27 @@ Sub-states:
 The robot knows where it ended only from its odometry: the belief takes that pose and forgets
 what it had localised (:meth:`~executive.execution.belief.Belief.drove`), so the next step's
 ``localise`` looks again and removes the docking error.
+
+**Re-docking** (:func:`redocking`). The look tells the robot how far the drive left it from its dock
+(a 4 m drive on 2 % odometry: 60–80 mm), and a dock is where the cell's fixtures were laid out to be
+worked at. When a sub-state after a drive finds no way to do its work from where the base stands (a
+planning reason: nothing moved), and the localised base stands more than :data:`REDOCK_OFF` or
+:data:`REDOCK_TURN` from its dock, the robot stows the arm and drives to the dock again from what it now knows
+(out, across and in, as any drive), looks again, and tries the sub-state once more.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 
 from executive.control.loop import LiveReference
 from executive.evaluation.slosh import SloshModel
 from executive.execution.episode import Episode
+from executive.execution.localise import localise
 from executive.execution.machine import Leaf
 from executive.execution.steps.common import Do, grasp_lost
 from executive.motion.drive_limits import carry_limits, slowed_until_safe
@@ -51,7 +60,8 @@ from executive.task.arm import robot_geometry
 from executive.task.layout import PLATE_MARGIN, SASH_GAP, SASH_RAIL, STATION_FLOOR, TAG_PLATE_RISE
 from executive.task.spec import StepSpec, TaskSpec
 
-__all__ = ["drive_to", "DriveReference", "UNDOCK", "floor_obstacles", "transport_shape", "drive_limits"]
+__all__ = ["drive_to", "redocking", "DriveReference", "UNDOCK", "REDOCK_OFF", "REDOCK_TURN", "floor_obstacles",
+           "transport_shape", "drive_limits"]
 
 PULL_BACK = (0.05, 0.05, 0.05)  #: m; the arm is drawn back over the base in these steps until the route is clear
 UNDOCK = 0.35  #: m; a drive backs straight out of its dock this far first, and docks straight in the same way [chosen]
@@ -68,6 +78,13 @@ GRIP_SAFETY = 2.0  #: the grip must hold twice the vessel's inertial and weight 
 FOLLOW_GAIN = 2.0  #: 1/s; the base's position feedback on its reference (the odometry's estimate)
 SETTLE = 0.5  #: s; the base comes to rest on its feedback after the reference ends
 FLOOR = (-5.5, 5.5, -5.5, 5.5)  #: m; the floor the base may plan on (xmin, xmax, ymin, ymax)
+#: m and rad; a base localised this near its dock is where the dock puts it (the first dock's own error is 1 cm, 1°
+#: at 1 σ): re-docking could not give the arm another workspace [chosen]
+REDOCK_OFF = 0.010
+REDOCK_TURN = math.radians(0.5)
+#: the reasons a sub-state ends with when it found no way from where the base stands, before anything moved
+REDOCKABLE = frozenset({Reason.IN_COLLISION, Reason.NO_GRASP, Reason.IK_UNREACHABLE, Reason.JOINT_LIMITS,
+                        Reason.INVALID_GOAL, Reason.NO_PLAN})
 
 
 def _se2(x: float, y: float, yaw: float) -> np.ndarray:
@@ -246,6 +263,7 @@ def navigate(dock: str):
         metrics["docking_error_deg"] = abs(math.degrees(math.remainder(byaw - ref.estimate[2], math.tau)))
         if not moved.success:
             return Outcome.fail(moved.reason, moved.detail, **{**moved.metrics, **metrics})
+        ep.dock = dock
         return Outcome.ok(f"drove {length:.2f} m to dock '{dock}' in {traj.duration:.1f} s ({len(path) - 1} "
                           f"segment(s), acceleration ≤ {limits.a_lin:.2f} m/s², {why.get('binding')} limit)",
                           **metrics)
@@ -289,6 +307,39 @@ def stow(dock: str):
             return Outcome.fail(moved.reason, f"to the home pose (from where it was: {first.detail}): {moved.detail}",
                                 **moved.metrics)
         return Outcome.ok(f"to the home pose: from where it was, {first.detail}", **moved.metrics)
+    return fn
+
+
+def redocking(move: Callable[[Episode], Outcome]) -> Callable[[Episode], Outcome]:
+    """``move``, and when it finds no way from where a drive left the base, the base docked again and ``move`` once
+    more (module docstring). The outcome's detail says why it re-docked; its metrics add ``redocked_from_mm`` and
+    ``redocked_from_deg`` (how far the localised base stood from the dock) and ``redock_error_mm`` (the re-docking
+    drive's own error, the judges' figure, for the report only)."""
+    def fn(ep: Episode) -> Outcome:
+        out = move(ep)
+        dock = ep.dock
+        if out.success or out.reason not in REDOCKABLE or dock is None or not ep.belief.localised:
+            return out  # it moved, or no drive brought it here, or the robot does not yet know where it stands
+        (x, y, yaw), (gx, gy, gyaw) = base_belief(ep), ep.task.scene.dock_pose(dock)
+        off, turn = math.hypot(gx - x, gy - y), abs(math.remainder(gyaw - yaw, math.tau))
+        if off < REDOCK_OFF and turn < REDOCK_TURN:
+            return out
+        why = f"the base stood {off * 1e3:.1f} mm, {math.degrees(turn):.2f}° off dock '{dock}' ({out.detail})"
+        metrics = {"redocked_from_mm": off * 1e3, "redocked_from_deg": math.degrees(turn)}
+        moved = stow(dock)(ep)
+        if moved.success:
+            moved = navigate(dock)(ep)
+        if not moved.success:
+            if moved.reason in REDOCKABLE:  # no way back into the dock either: the first failure stands
+                return Outcome.fail(out.reason, f"{out.detail}; not re-docked: {moved.detail}", **out.metrics)
+            return Outcome.fail(moved.reason, f"re-docking: {moved.detail}; {why}", **{**moved.metrics, **metrics})
+        metrics["redock_error_mm"] = moved.metrics["docking_error_mm"]
+        looked = localise(ep)
+        if not looked.success:
+            return Outcome.fail(looked.reason, f"re-docked, then: {looked.detail}; {why}", **{**looked.metrics, **metrics})
+        again = move(ep)
+        return Outcome(again.reason, f"re-docked: {why}; then {again.detail or again.reason.value}",
+                       {**again.metrics, **metrics, **{f"relocalise.{k}": v for k, v in looked.metrics.items()}})
     return fn
 
 

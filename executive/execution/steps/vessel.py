@@ -5,7 +5,9 @@ before it works at the holder it has localised the holder. The vessel is gripped
 diameter, approached horizontally through the opening, and always carried upright; where it
 sits in the fingers is measured before it is placed (:func:`~executive.execution.steps.common.in_hand`).
 The put-down in the station retraces the pick's checked lines. Seated, returned and lifted are
-the judges' verdicts, read off the simulated state.
+the judges' verdicts, read off the simulated state. After a drive, a sub-state that finds no way to its
+fixture from where the base stands docks again and tries once more
+(:func:`~executive.execution.steps.drive.redocking`).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from executive.execution.episode import Episode
 from executive.execution.machine import Leaf
 from executive.execution.monitor import Expected
 from executive.execution.localise import find_vessel, localise
+from executive.execution.steps.drive import redocking
 from executive.execution.placement import PlacementTuning, guarded_set_down, position_set_down, search_set_down
 from executive.execution.steps.common import (VESSEL_NEAR, Do, adopt, choose, close_on, grasp_lost, holder, in_hand,
                                         raised, release, station)
@@ -108,8 +111,8 @@ def grasp_vessel(task: TaskSpec) -> list[Leaf]:
     return [
         Do("localise", localise),
         Do("find_vessel", find_vessel),
-        Do("choose_vessel_grasp", choose("station", _vessel_setup)),
-        Do("plan_to_vessel", lambda ep: ep.transit(station(ep).X_pre)),
+        Do("choose_vessel_grasp", redocking(choose("station", _vessel_setup))),
+        Do("plan_to_vessel", redocking(lambda ep: ep.transit(station(ep).X_pre))),
         Do("approach_vessel", lambda ep: ep.line(station(ep).X_grasp, allowed=near)),
         Do("close_on_vessel", grip_vessel),
         Do("lift_vessel", lambda ep: ep.line(station(ep).X_lift, check=grasp_lost)),
@@ -157,8 +160,9 @@ def place_in_holder(task: TaskSpec) -> list[Leaf]:
     near = tuple(VESSEL_NEAR)
     return [
         Do("localise", localise),
-        Do("choose_holder_place", choose("holder", _holder_place_setup, Mode.PLACE)),
-        Do("carry_to_holder", lambda ep: ep.carry(_held_at(ep, holder(ep), holder(ep).X_lift), check=grasp_lost)),
+        Do("choose_holder_place", redocking(choose("holder", _holder_place_setup, Mode.PLACE))),
+        Do("carry_to_holder", redocking(lambda ep: ep.carry(_held_at(ep, holder(ep), holder(ep).X_lift),
+                                                            check=grasp_lost))),
         Do("lower_into_holder", set_down_in_holder),
         Do("release_in_holder", release_vessel(IN_HOLDER)),
         Do("retreat_from_holder", lambda ep: ep.line(holder(ep).X_pre, allowed=near)),
@@ -171,8 +175,8 @@ def pick_from_holder(task: TaskSpec) -> list[Leaf]:
     near = tuple(VESSEL_NEAR)
     return [
         Do("localise", localise),
-        Do("choose_holder_grasp", choose("holder", _holder_grasp_setup)),
-        Do("plan_to_holder", lambda ep: ep.transit(holder(ep).X_pre)),
+        Do("choose_holder_grasp", redocking(choose("holder", _holder_grasp_setup))),
+        Do("plan_to_holder", redocking(lambda ep: ep.transit(holder(ep).X_pre))),
         Do("approach_vessel", lambda ep: ep.line(holder(ep).X_grasp, allowed=near)),
         Do("close_on_vessel", grip_vessel),
         Do("lift_from_holder", lambda ep: ep.line(holder(ep).X_lift, check=grasp_lost, collision_check=False,
@@ -185,8 +189,9 @@ def place_in_station(task: TaskSpec) -> list[Leaf]:
     near = tuple(VESSEL_NEAR)
     return [
         Do("localise", localise),
-        Do("carry_to_station", lambda ep: ep.carry(_held_at(ep, station(ep), station(ep).X_carry), check=grasp_lost,
-                                                   then=_held_at(ep, station(ep), station(ep).X_lift))),
+        Do("carry_to_station", redocking(lambda ep: ep.carry(_held_at(ep, station(ep), station(ep).X_carry),
+                                                             check=grasp_lost,
+                                                             then=_held_at(ep, station(ep), station(ep).X_lift)))),
         Do("insert_vessel", lambda ep: ep.line(_held_at(ep, station(ep), station(ep).X_lift), check=grasp_lost)),
         Do("lower_vessel", set_down_in_station),
         Do("release_vessel", release_vessel(ON_FLOOR)),
