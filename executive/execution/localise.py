@@ -17,10 +17,11 @@ takes the vessel from the station it finds it in a depth image
 arrival, with an empty hand; the later steps' ``localise`` is an instant no-op.
 
 Look poses are chosen in the believed cell, then planned and collision-checked like any
-transit (after a drive, until a fixture is seen, in a cell widened by the odometry's spread, narrowed if
-it leaves no look pose: :meth:`~executive.execution.episode.Episode.cell_margin`), and a look is a side trip: the arm goes back to where it was, so the step plans on
-from there as it would without looking. The look poses: the camera (beside the Hand-E, :mod:`executive.sim.camera`) stands ``standoff``
-metres in front of the tags, below (the header's) or above (the holder's) them so that they are
+transit (after a drive, until a fixture is seen, in a cell widened by the odometry's spread,
+narrowed if it leaves no look pose: :meth:`~executive.execution.episode.Episode.cell_margin`),
+and a look is a side trip: the arm goes back to where it was, so the step plans on from there as
+it would without looking. The look poses: the camera (beside the Hand-E,
+:mod:`executive.sim.camera`) stands ``standoff`` metres in front of the tags, below (the header's) or above (the holder's) them so that they are
 seen at an angle — the tags' height in the image then fixes their range, which a head-on view
 measures worst — and looks at their centre; with the vessel in the fingers the tool stays
 level (the vessel upright) and the tags are seen below the optical axis. Each further view is a

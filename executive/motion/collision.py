@@ -13,10 +13,11 @@ held vessel, fingers and gripped handle — are removed with ``allowed``.
 
 Padding: robot shapes (boxes and cylinders) are grown by ``padding`` metres, a held vessel's
 radius by ``padding`` + :data:`HELD_MARGIN` (what the in-hand look and a tilt in the fingers
-leave); the scene is exact unless a ``cell_margin`` widens it: where the robot is not yet sure where the
-cell stands (after a drive, before a look), each scene shape grows by that much horizontally (its height is known:
-the floor is level). A configuration is valid if no padded robot shape touches the scene or another robot shape. A broad phase (coal's dynamic AABB tree) prunes the pairs before the narrow
-phase; the first collision ends the query.
+leave); the scene is exact unless a ``cell_margin`` widens it: where the robot is not yet sure
+where the cell stands (after a drive, before a look), each scene shape grows by that much
+horizontally (its height is known: the floor is level). A configuration is valid if no padded
+robot shape touches the scene or another robot shape. A broad phase (coal's dynamic AABB tree)
+prunes the pairs before the narrow phase; the first collision ends the query.
 """
 
 from __future__ import annotations
