@@ -210,22 +210,63 @@ def test_the_vessel_axis_is_read_from_the_held_cylinder(cell):
     assert np.allclose(up.axis_T, cell["held"].X_TB[:3, 2], atol=1e-12)
 
 
-def test_a_straight_line_through_the_wrist_singularity_is_refused_not_timed():
-    """With wrist 2 at 0 the wrist-1 and wrist-3 axes align: a TCP line across it asks the joints for rates without
-    bound (J⁻¹·V), though the validated path's joint steps are small. Timed, it would be a step the arm cannot follow;
-    it is refused, so a carry tries its other ways (a line 0.02 rad from the singularity is still timed, slowly)."""
+def _off_line(arm: ArmModel, q0: np.ndarray, X_goal: np.ndarray, qs: np.ndarray) -> float:
+    """The largest distance (m) of the TCP at ``qs`` from the straight line fk(q0) → X_goal."""
+    p0 = arm.fk(q0)[0]
+    u = (X_goal[:3, 3] - p0) / np.linalg.norm(X_goal[:3, 3] - p0)
+    return max(float(np.linalg.norm((d := arm.fk(q)[0] - p0) - (d @ u) * u)) for q in qs)
+
+
+#: ECMS episode 56's retreat from the closed sash's handle, in the base's frame: wrist 2 crosses 0 on the way
+RETREAT_Q0 = np.array([-1.685258, -1.385717, -1.693542, 3.08012, -0.117888, 1.569951])
+RETREAT_MOVE, RETREAT_TURN = np.array([-0.099943, -0.000313, -0.001]), np.array([0.000919, -0.000101, -0.00001])
+
+
+@pytest.mark.parametrize("case", ["wrist_crossing", "episode_56_retreat"])
+def test_a_line_that_crosses_the_wrist_singularity_smoothly_is_timed_at_the_rates_its_knots_show(case):
+    """With wrist 2 at 0 the wrist-1 and wrist-3 axes align and J is singular, yet a line whose twist stays in J's
+    range crosses it with small joint steps (the validated path's). There J⁻¹·V is ill-posed: the analytic tangent
+    asked for 25 551 rad/s here and 428 rad/s in episode 56, which refused the retreat. The line is timed at the
+    rates its exact knots show (well under the rated π rad/s) and keeps the TCP on the line."""
     arm = ArmModel()
-    for d, ok in ((0.02, True), (0.01, False)):
-        qa, qb = np.array([0.0, -1.2, 1.4, -1.77, d, 0.0]), np.array([0.0, -1.2, 1.4, -1.77, -d, 0.0])
-        Xb = np.eye(4)
-        Xb[:3, 3], Xb[:3, :3] = arm.fk(qb)
-        out, path = cartesian_path(arm, qa, Xb, cfg=IKConfig())
-        assert path is not None, out.detail
-        out, traj = line_trajectory(arm, path, Xb, speed=0.15, acceleration=0.5, jerk=5.0, dt=0.001)
-        if ok:
-            assert traj is not None and np.max(np.abs(traj.qd)) < math.pi
-        else:
-            assert traj is None and out.reason == "trajectory_invalid" and "rated 3.14" in out.detail
+    if case == "wrist_crossing":
+        qa, X = np.array([0.0, -1.2, 1.4, -1.77, 0.01, 0.0]), np.eye(4)
+        X[:3, 3], X[:3, :3] = arm.fk(np.array([0.0, -1.2, 1.4, -1.77, -0.01, 0.0]))
+        speed, limit = 0.15, 0.5
+    else:
+        qa, X = RETREAT_Q0, np.eye(4)
+        p, R = arm.fk(qa)
+        X[:3, 3], X[:3, :3] = p + RETREAT_MOVE, R @ pin.exp3(RETREAT_TURN)
+        speed, limit = 0.05, 1.0
+    out, path = cartesian_path(arm, qa, X, cfg=IKConfig())
+    assert path is not None and np.min(path[:, 4]) < 0.0 < np.max(path[:, 4]), out.detail  # it crosses wrist 2's zero
+    out, traj = line_trajectory(arm, path, X, speed=speed, acceleration=0.5, jerk=5.0, dt=0.001)
+    assert traj is not None, out.detail
+    assert np.max(np.abs(traj.qd)) < limit
+    assert _off_line(arm, qa, X, traj.q) < 1e-4
+
+
+def test_a_line_faster_than_a_quarter_of_what_the_joints_allow_is_refused_and_one_that_spins_the_wrist_is_not_a_line():
+    """The rated-speed check stands: a line asked of the joints at more than four times their rated speed is refused
+    (it is slowed up to 4×, not further). A line that turns the tool about the axis the aligned wrist has lost needs
+    the wrist to spin: its path is refused before it is timed."""
+    arm = ArmModel()
+    qa = np.array([0.0, -1.2, 1.4, -1.77, 0.5, 0.0])
+    X = np.eye(4)
+    X[:3, 3], X[:3, :3] = arm.fk(qa)
+    X[2, 3] += 0.1
+    out, path = cartesian_path(arm, qa, X, cfg=IKConfig())
+    assert path is not None, out.detail
+    out, traj = line_trajectory(arm, path, X, speed=20.0, acceleration=200.0, jerk=5e4, dt=0.001)
+    assert traj is None and out.reason == "trajectory_invalid" and "rated 3.14" in out.detail
+    q = np.array([0.0, -1.2, 1.4, -1.77, 0.05, 0.0])
+    pin.forwardKinematics(arm.model, arm.data, q)
+    lost = np.cross(arm.data.oMi[4].rotation[:, 2], arm.data.oMi[5].rotation[:, 2])  # ⟂ wrist 2 and the aligned axes
+    X[:3, 3], X[:3, :3] = arm.fk(q)
+    X[2, 3] += 0.02
+    X[:3, :3] = pin.exp3(0.05 * lost / np.linalg.norm(lost)) @ X[:3, :3]
+    out, path = cartesian_path(arm, q, X, cfg=IKConfig())
+    assert path is None and "singularity" in out.detail, out.detail
 
 
 def test_a_wrist_leaning_past_the_tolerance_still_gives_a_slice_within_the_tilt_bound(cell):

@@ -32,6 +32,11 @@ ROTATION_AS_TRAVEL = 0.2  #: m of travel counted per rad of TCP rotation when a 
 
 #: a line whose joints would outrun their rated speed is slowed by at most this factor; beyond, it is refused
 MAX_SLOWDOWN = 4.0
+#: rad; a knot's analytic tangent that misses its neighbours' slope by more than this over one knot interval is
+#: ill-posed (beside a singularity) and replaced by that slope: 20 times the most seen on lines clear of one (5e-4)
+TANGENT_TOL = 0.01
+#: rad; the largest Newton step a knot's refinement takes from its seed on the validated path (a few mm off)
+REFINE_STEP = 0.05
 
 
 def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, speed: float, acceleration: float,
@@ -51,9 +56,10 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
     Returns:
         ``(ok, trajectory)``, or ``(trajectory_invalid, None)`` when the profile cannot be timed, or when
         a joint would outrun its rated speed (:data:`~executive.robot.VELOCITY_LIMITS`) by more than
-        :data:`MAX_SLOWDOWN` (a line that outruns it by less is slowed until it fits): near a
-        singularity the line's joint tangents J⁻¹·V grow without bound, and the validated path's
-        joint steps do not show it (a carry line at 15 cm/s asked wrist 1 for 8.8 rad/s).
+        :data:`MAX_SLOWDOWN` (a line that outruns it by less is slowed until it fits). The rates
+        are those of the line's exact knots: beside a singularity the analytic tangent J⁻¹·V is
+        ill-posed, and where it misses the knots it is replaced by their slope
+        (:func:`_knot_slopes_near_singularities`).
     """
     P = np.asarray(path, float)
     p0, R0 = arm.fk(P[0])
@@ -75,6 +81,7 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
         Q[i] = q
         J = arm.tcp_jacobian(q)
         D[i] = np.linalg.solve(J, V)
+    _knot_slopes_near_singularities(Q, D, s_k)
     # --- s(t)
     out, prof = profile([0.0], [0.0], [length], [0.0], v_max=[speed], a_max=[acceleration], j_max=[jerk])
     if prof is None:
@@ -118,8 +125,28 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
     return Outcome.ok(), Trajectory(dt, qs, qd, qdd)
 
 
+def _knot_slopes_near_singularities(Q: np.ndarray, D: np.ndarray, s_k: np.ndarray) -> None:
+    """Replace, in place, the tangents ``D`` (dq/ds) that disagree with their exact knots ``Q`` by the knots' slope.
+
+    A line may pass a singularity smoothly: ECMS episode 56's retreat from the sash handle crossed wrist 2's zero
+    with joint steps under 0.02 rad per 5 mm, yet at the knot beside the crossing J⁻¹·V, well defined only where J
+    is, asked wrist 1 for 428 rad/s. Where the analytic tangent and the knots' central slope differ by more than
+    :data:`TANGENT_TOL` over one knot interval, the slope is taken: on a line clear of singularities they agree to
+    within 5e-4 rad, so the Hermite curve is the analytic one there; through a real branch flip the knots
+    themselves jump, and the rated-speed check still refuses the line.
+    """
+    slope = np.gradient(Q, s_k, axis=0, edge_order=2 if len(s_k) > 2 else 1)
+    h = float(s_k[1] - s_k[0])
+    bad = np.max(np.abs(D - slope), axis=1) * h > TANGENT_TOL
+    D[bad] = slope[bad]
+
+
 def _refine(arm: ArmModel, q: np.ndarray, target: pin.SE3, iters: int = 8, tol: float = 1e-10) -> np.ndarray:
-    """Newton steps (DLS with a vanishing λ) onto ``target``; the seed is already within millimetres."""
+    """Newton steps (DLS with a vanishing λ) onto ``target``; the seed is already within millimetres.
+
+    A step larger than :data:`REFINE_STEP` is not taken: from a seed that close, only the singular direction
+    beside a singularity asks for one (episode 56's knot at wrist 2's zero swung wrists 1 and 3 by 0.4 rad and
+    back), and the seed, a point of the validated path, is the better knot."""
     m, d, f = arm.model, arm.data, arm.tcp_frame
     q = q.copy()
     for _ in range(iters):
@@ -128,5 +155,8 @@ def _refine(arm: ArmModel, q: np.ndarray, target: pin.SE3, iters: int = 8, tol: 
         if float(e @ e) < tol * tol:
             break
         J = pin.computeFrameJacobian(m, d, q, f, pin.LOCAL)
-        q = q + J.T @ np.linalg.solve(J @ J.T + 1e-12 * np.eye(6), e)
+        step = J.T @ np.linalg.solve(J @ J.T + 1e-12 * np.eye(6), e)
+        if float(np.max(np.abs(step))) > REFINE_STEP:
+            break
+        q = q + step
     return q
