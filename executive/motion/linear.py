@@ -35,7 +35,9 @@ MAX_SLOWDOWN = 4.0
 #: rad; a knot's analytic tangent that misses its neighbours' slope by more than this over one knot interval is
 #: ill-posed (beside a singularity) and replaced by that slope: 20 times the most seen on lines clear of one (5e-4)
 TANGENT_TOL = 0.01
-#: rad; the largest Newton step a knot's refinement takes from its seed on the validated path (a few mm off)
+#: rad; a refined knot farther than this from its seed on the validated path (millimetres off the line) is not
+#: taken: beside a singularity Newton runs along J's null direction (episode 56's knot at wrist 2's zero swung
+#: wrists 1 and 3 by 0.4 rad and back), and the validated path's point is the better knot
 REFINE_STEP = 0.05
 
 
@@ -78,6 +80,8 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
         j = min(int(u), K - 1) if K > 0 else 0
         guess = P[j] + (u - j) * (P[j + 1] - P[j]) if K > 0 else P[0]
         q = _refine(arm, guess if i == 0 or np.max(np.abs(guess - q)) > 0.05 else q, pin.SE3(R0 @ pin.exp3(s * w_local), p0 + s * (p1 - p0)))
+        if float(np.max(np.abs(q - guess))) > REFINE_STEP:  # Newton ran along J's null direction (module const)
+            q = guess.copy()
         Q[i] = q
         J = arm.tcp_jacobian(q)
         D[i] = np.linalg.solve(J, V)
@@ -142,11 +146,7 @@ def _knot_slopes_near_singularities(Q: np.ndarray, D: np.ndarray, s_k: np.ndarra
 
 
 def _refine(arm: ArmModel, q: np.ndarray, target: pin.SE3, iters: int = 8, tol: float = 1e-10) -> np.ndarray:
-    """Newton steps (DLS with a vanishing λ) onto ``target``; the seed is already within millimetres.
-
-    A step larger than :data:`REFINE_STEP` is not taken: from a seed that close, only the singular direction
-    beside a singularity asks for one (episode 56's knot at wrist 2's zero swung wrists 1 and 3 by 0.4 rad and
-    back), and the seed, a point of the validated path, is the better knot."""
+    """Newton steps (DLS with a vanishing λ) onto ``target``; the seed is already within millimetres."""
     m, d, f = arm.model, arm.data, arm.tcp_frame
     q = q.copy()
     for _ in range(iters):
@@ -155,8 +155,5 @@ def _refine(arm: ArmModel, q: np.ndarray, target: pin.SE3, iters: int = 8, tol: 
         if float(e @ e) < tol * tol:
             break
         J = pin.computeFrameJacobian(m, d, q, f, pin.LOCAL)
-        step = J.T @ np.linalg.solve(J @ J.T + 1e-12 * np.eye(6), e)
-        if float(np.max(np.abs(step))) > REFINE_STEP:
-            break
-        q = q + step
+        q = q + J.T @ np.linalg.solve(J @ J.T + 1e-12 * np.eye(6), e)
     return q
