@@ -80,7 +80,7 @@ def line_trajectory(arm: ArmModel, path: np.ndarray, X_goal: np.ndarray, *, spee
         j = min(int(u), K - 1) if K > 0 else 0
         guess = P[j] + (u - j) * (P[j + 1] - P[j]) if K > 0 else P[0]
         q = _refine(arm, guess if i == 0 or np.max(np.abs(guess - q)) > 0.05 else q, pin.SE3(R0 @ pin.exp3(s * w_local), p0 + s * (p1 - p0)))
-        if float(np.max(np.abs(q - guess))) > REFINE_STEP:  # Newton ran along J's null direction (module const)
+        if float(np.max(np.abs(q - guess))) > REFINE_STEP:  # Newton ran along J's null direction
             q = guess.copy()
         Q[i] = q
         J = arm.tcp_jacobian(q)

@@ -31,12 +31,13 @@ The robot knows where it ended only from its odometry: the belief takes that pos
 what it had localised (:meth:`~executive.execution.belief.Belief.drove`), so the next step's
 ``localise`` looks again and removes the docking error.
 
-**Re-docking** (:func:`redocking`). The look tells the robot how far the drive left it from its dock
-(a 4 m drive on 2 % odometry: 60–80 mm), and a dock is where the cell's fixtures were laid out to be
-worked at. When a sub-state after a drive finds no way to do its work from where the base stands (a
-planning reason: nothing moved), and the localised base stands more than :data:`REDOCK_OFF` or
-:data:`REDOCK_TURN` from its dock, the robot stows the arm and drives to the dock again from what it now knows
-(out, across and in, as any drive), looks again, and tries the sub-state once more.
+**Re-docking** (:func:`redocking`). The look tells the robot how far the drive left it from its
+dock (up to 80 mm after a 4 m drive on ±2 % odometry), and a dock is where the cell's fixtures were
+laid out to be worked at. When a sub-state after a drive finds no way to do its work from where the
+base stands (a planning reason: nothing moved), and the localised base stands more than
+:data:`REDOCK_OFF` or :data:`REDOCK_TURN` from its dock, the robot stows the arm and drives to the
+dock again from what it now knows (out, across and in, as any drive), looks again, and tries the
+sub-state once more.
 """
 
 from __future__ import annotations
