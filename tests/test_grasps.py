@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from executive.motion.collision import FINGERS, HANDLE_GRIP
-from executive.motion.grasps import (CollisionModels, GraspChecks, Kind, Mode, fixed, handle_candidates,
+from executive.motion.grasps import (CollisionModels, GraspChecks, Grasps, Kind, Mode, fixed, handle_candidates,
                                      height_band, holder_candidates, select, station_candidates)
 from executive.motion.candidates import HANDLE_MARGIN, geometric_rejection
 from executive.motion.ik import solve_ik
@@ -200,6 +200,33 @@ def test_placing_the_default_vessel_in_the_holder_takes_the_nominal_yaw(cell):
     out, choice = select(holder_candidates(cell.G, heights=[h]), checks, mode=Mode.PLACE)
     assert out.success, out.detail
     assert choice.candidate.nominal and choice.candidate.kind is Kind.HOLDER
+
+
+def test_the_put_down_after_a_drive_chooses_its_way_into_the_station_again_at_the_height_it_holds(cell):
+    """A pick's choice was checked from where the base stood then: put back 15 mm from the far side wall, the pick's
+    nominal yaw collides, and the put-down turns the way in (55–65°, as a pick there would) at the held height."""
+    from types import SimpleNamespace
+
+    from executive.execution.steps.vessel import place_in_station
+    from executive.task.spec import load_task
+
+    task = load_task(DEFAULT_TASK)
+    spec = scene_spec(vessel={"xy": [float(x) for x in cell.beside_wall(0.015)[:2]]})
+    layout = build_scene(spec)
+    G = GraspGeometry(layout)
+    picked = station_candidates(G)[0]  # the nominal yaw, at the nominal height: what a pick from elsewhere kept
+    out, q = solve_ik(cell.arm, G.pre_vessel(lifted=True), cell.q0)
+    assert out.success
+    ep = SimpleNamespace(grasps=Grasps(CollisionModels(layout, padding=cell.cfg.padding)), refresh_models=lambda: None,
+                         belief=SimpleNamespace(sash_opening=OPEN), layout=layout, geometry=G, kin=cell.arm, q_hold=q,
+                         task=task, streams=SimpleNamespace(ik=np.random.default_rng(1)), plan_time=0.0, dock=None)
+    ep.grasps.station = picked
+    leaf = next(u for u in place_in_station(task) if u.name == "choose_station_place")
+    out = leaf.run(ep)
+    assert out.success, out.detail
+    chosen = ep.grasps.station
+    assert math.radians(55) - 1e-9 <= chosen.yaw <= math.radians(65) + 1e-9 and chosen.height == picked.height
+    assert out.metrics["evaluated"] > 1 and out.metrics["grasp_nominal"] is False
 
 
 def test_no_grasp_is_a_reason_of_the_closed_set():

@@ -168,7 +168,7 @@ class Grasps:
     """One run's grasp choices and the collision models their checks use."""
 
     models: CollisionModels
-    station: GraspCandidate | None = None  #: how the vessel was taken from the station (its put-down retraces it)
+    station: GraspCandidate | None = None  #: how the vessel was taken from (and is put back into) the station
     holder: GraspCandidate | None = None  #: how the vessel was placed in (and taken from) the holder
     handle: GraspCandidate | None = None  #: where the current sash step grips the handle bar
 

@@ -96,15 +96,18 @@ def adopt(ep: Episode, allowed: tuple[tuple[str, str], ...]):
     return checker
 
 
-def choose(role: str, setup: Callable[[Episode, Grasps], tuple],
-            mode: Mode = Mode.PICK) -> Callable[[Episode], Outcome]:
+def choose(role: str, setup: Callable[[Episode, Grasps], tuple], mode: Mode = Mode.PICK, *,
+           near: Callable[[Episode], np.ndarray] | None = None) -> Callable[[Episode], Outcome]:
     """A sub-state: select among the candidates ``setup`` gives — ``(candidates, free, held, moved)``
-    models — from where the arm is, keep the choice as ``Episode.grasps.<role>``; all of it is planning time."""
+    models — keep the choice as ``Episode.grasps.<role>``; all of it is planning time. The candidates' joint
+    solutions are sought near where the arm is, or near ``near(ep)`` (rad, (6,)) when the motion there starts
+    from a pose folded another way."""
     def fn(ep: Episode) -> Outcome:
         t0 = time.perf_counter()
         g = grasps(ep)
         candidates, free, held, moved = setup(ep, g)
-        checks = GraspChecks(ep.geometry, ep.kin, ep.q_hold.copy(), free=free, held=held, moved=moved,
+        q0 = ep.q_hold.copy() if near is None else np.array(near(ep), dtype=float)
+        checks = GraspChecks(ep.geometry, ep.kin, q0, free=free, held=held, moved=moved,
                              ik=ep.task.planning.ik, seed=int(ep.streams.ik.integers(2**31)))
         out, choice = select(candidates, checks, mode=mode)
         setattr(g, role, None if choice is None else choice.candidate)

@@ -4,7 +4,8 @@ Before the robot takes the vessel it finds it with the wrist camera (:mod:`execu
 before it works at the holder it has localised the holder. The vessel is gripped across its
 diameter, approached horizontally through the opening, and always carried upright; where it
 sits in the fingers is measured before it is placed (:func:`~executive.execution.steps.common.in_hand`).
-The put-down in the station retraces the pick's checked lines. Seated, returned and lifted are
+The put-down in the station retraces a pick's lines: after a drive it chooses them again, from
+the belief the look left; the paper's return, with no drive, keeps the pick's. Seated, returned and lifted are
 the judges' verdicts, read off the simulated state. After a drive, a sub-state that finds no way to its
 fixture from where the base stands docks again and tries once more
 (:func:`~executive.execution.steps.drive.redocking`).
@@ -49,6 +50,33 @@ def _holder_place_setup(ep: Episode, g: Grasps) -> tuple:
     after = g.models.get(sash_opening=ep.belief.sash_opening, vessel_W=ep.layout.holder_seat_W,
                          allowed=tuple(VESSEL_NEAR))  # released in the socket, the fingers open
     return holder_candidates(ep.geometry, heights=[station(ep).height]), fixed(after), fixed(ep.checker()), fixed(None)
+
+
+def _station_place_setup(ep: Episode, g: Grasps) -> tuple:
+    """How to put the held vessel back on the station's floor: the pick's lines run backwards, at the height it
+    is held, from where the base stands now (the pick's yaw first).
+
+    The put-down carries to the pick's carry start, inserts along its carry line, lowers along its lift and
+    retreats along its approach: the lines a pick checks, so they are checked as a pick checks them. The pick's
+    poses were computed from the belief before the drive, and its lines checked from that base pose; these come
+    from the belief the look left (episode 75 of the f33a732 campaign: the pick's insertion line, from the base
+    back within 10 mm of its dock, was blocked by the bench from every branch; the poses made again are clear by
+    17 mm at the same yaw).
+    """
+    opening = ep.belief.sash_opening
+    home = ep.layout.vessel_home_W
+    after = g.models.get(sash_opening=opening, vessel_W=home, allowed=tuple(VESSEL_NEAR))  # released, fingers open
+    lift = lambda c: g.models.held(opening, c.height, leaving="station.station_frame")  # noqa: E731
+    moved = lambda c: g.models.held(opening, c.height)  # noqa: E731
+    picked = station(ep)
+    return (station_candidates(ep.geometry, first=(picked.yaw, picked.height), heights=[picked.height]),
+            fixed(after), lift, moved)
+
+
+def _home(ep: Episode) -> np.ndarray:
+    """The arm's home, its TCP pointing into the station: where the put-down's joint solutions are sought. From
+    the transport pose the IK lands on an elbow branch that lays the upper arm on the bench."""
+    return np.asarray(ep.task.scene.robot.home, dtype=float)
 
 
 def _holder_grasp_setup(ep: Episode, g: Grasps) -> tuple:
@@ -185,10 +213,21 @@ def pick_from_holder(task: TaskSpec) -> list[Leaf]:
 
 
 def place_in_station(task: TaskSpec) -> list[Leaf]:
-    """``place[station]``: carry the held vessel into the station and set it down where it stood."""
-    near = tuple(VESSEL_NEAR)
+    """``place[station]``: carry the held vessel into the station and set it down where it stood.
+
+    The way in is chosen again from where the base stands (``choose_station_place``): a drive since the pick
+    leaves the base centimetres from where the pick's lines were checked.
+    """
     return [
         Do("localise", localise),
+        Do("choose_station_place", redocking(choose("station", _station_place_setup, near=_home))),
+        *_put_down_in_station(),
+    ]
+
+
+def _put_down_in_station() -> list[Leaf]:
+    near = tuple(VESSEL_NEAR)
+    return [
         Do("carry_to_station", redocking(lambda ep: ep.carry(_held_at(ep, station(ep), station(ep).X_carry),
                                                              check=grasp_lost,
                                                              then=_held_at(ep, station(ep), station(ep).X_lift)))),
@@ -201,5 +240,6 @@ def place_in_station(task: TaskSpec) -> list[Leaf]:
 
 
 def return_vessel(task: TaskSpec) -> list[Leaf]:
-    """The paper's return: ``pick[holder]`` and ``place[station]`` in one step (one look, on arrival)."""
-    return [*pick_from_holder(task), *place_in_station(task)[1:]]
+    """The paper's return: ``pick[holder]`` and the put-down of ``place[station]`` in one step (one look, on
+    arrival). The base has not moved since the pick, so the pick's checked lines stand and are not chosen again."""
+    return [*pick_from_holder(task), *_put_down_in_station()]
