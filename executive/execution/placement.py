@@ -11,7 +11,10 @@ Strategies (the task's ``placement.strategy``):
 * ``search`` — guarded, and on the rim: lift 1 mm, then search for the socket in an
   Archimedean spiral around the nominal centre while pressing down lightly (an admittance on
   the vertical: the TCP rises when the sensed force exceeds the target, sinks when it is
-  less). When the vessel drops over the rim into the socket, a guarded descent seats it.
+  less). When the vessel drops over the rim into the socket, a guarded descent seats it; if
+  that stops above the floor (the vessel went in at the socket's edge, tilted in the fingers
+  by the drag over the rim), it is eased in (:class:`Comply`): pressed lightly with the TCP
+  free to slide where the wall pushes it.
   This is the classic peg-in-hole spiral search (Chhatpar & Branicky, "Search strategies for
   peg-in-hole assemblies with position uncertainty", IROS 2001; the spiral search of UR's
   force-mode examples): the spiral's pitch is below twice the radial clearance, so some
@@ -41,8 +44,8 @@ from executive.control.loop import LiveReference
 from executive.motion.ik import track_pose
 from executive.outcome import Outcome, Reason
 
-__all__ = ["PlacementTuning", "Descent", "Spiral", "RimStop", "position_set_down", "guarded_set_down",
-           "search_set_down"]
+__all__ = ["PlacementTuning", "ForceWindow", "Descent", "Spiral", "Comply", "RimStop", "position_set_down",
+           "guarded_set_down", "search_set_down"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,6 +65,12 @@ class PlacementTuning:
         spiral_speed: the spiral's speed along its path (m/s).
         spiral_radius: the largest offset searched (m): the grasp-in-hand and docking errors.
         drop: a fall of the vessel's bottom by this much during the search means it entered the socket (m).
+        lateral_admittance: horizontal speed per newton of sensed lateral force while the vessel is eased into
+            the socket after the search (m/s/N).
+        lateral_deadband: lateral force below which the TCP does not slide (N): twice the window's noise.
+        comply_margin: easing in lasts as long as the admittance takes to lower the vessel from where it stopped,
+            pressing at ``push_force`` where nothing holds it, and this much more (s); a vessel still above the
+            floor then is wedged.
     """
 
     descent_speed: float = 0.01
@@ -74,23 +83,35 @@ class PlacementTuning:
     spiral_speed: float = 0.004
     spiral_radius: float = 0.006
     drop: float = 0.003
+    lateral_admittance: float = 0.002
+    lateral_deadband: float = 1.0
+    comply_margin: float = 1.0
 
 
-class _ForceWindow:
-    """The mean vertical (world) force on the tool over the last sensor samples (N)."""
+class ForceWindow:
+    """The mean (world) force on the tool over the last sensor samples (N): vertical, and horizontal."""
 
     def __init__(self, ep, window: int) -> None:
         self.ep = ep
-        self.samples: deque[float] = deque(maxlen=window)
+        self.samples: deque[np.ndarray] = deque(maxlen=window)
         self._seen = -1
 
-    def value(self) -> float:
+    def _update(self) -> None:
         ft = self.ep.robot.ft
-        f = float(self.ep.ft_force_world()[2])  # a new sample every 2 ms (500 Hz), held in between
+        f = self.ep.ft_force_world()  # read every cycle: a new sample every 2 ms (500 Hz), held in between
         if ft.samples != self._seen:
             self.samples.append(f)
             self._seen = ft.samples
-        return sum(self.samples) / len(self.samples)
+
+    def value(self) -> float:
+        """The mean vertical force (N, up positive: the support pushing up on the held vessel)."""
+        self._update()
+        return sum(float(f[2]) for f in self.samples) / len(self.samples)
+
+    def lateral(self) -> np.ndarray:
+        """The mean horizontal force (N, world x, y): a socket's wall pushing the held vessel towards its axis."""
+        self._update()
+        return np.mean([f[:2] for f in self.samples], axis=0)
 
 
 class _TCPReference(LiveReference):
@@ -152,7 +173,7 @@ class Descent(_TCPReference):
 class Spiral(_TCPReference):
     """An Archimedean spiral about the start (pitch ``pitch`` m per turn) at ``speed`` m/s, the height by admittance."""
 
-    def __init__(self, ep, force: _ForceWindow, tuning: PlacementTuning, *, pitch: float) -> None:
+    def __init__(self, ep, force: ForceWindow, tuning: PlacementTuning, *, pitch: float) -> None:
         b = pitch / (2 * math.pi)
         turns_length = math.pi * tuning.spiral_radius ** 2 / pitch  # ≈ length of a spiral out to the radius
         super().__init__(ep, int(turns_length / tuning.spiral_speed / ep.dt) + 1)
@@ -169,6 +190,37 @@ class Spiral(_TCPReference):
         X = self.X0.copy()
         X[0, 3] += self.b * self.theta * math.cos(self.theta)
         X[1, 3] += self.b * self.theta * math.sin(self.theta)
+        X[2, 3] += self.z
+        return X
+
+
+class Comply(_TCPReference):
+    """The vessel eased into the socket: pressing down lightly (the height by admittance, as :class:`Spiral`) with
+    the TCP free to slide where the socket's wall pushes the vessel (the horizontal position by admittance on the
+    sensed lateral force beyond ``lateral_deadband``, at most ``spiral_radius`` from the start).
+
+    The active counterpart of a remote-centre compliance: a vessel that went in at the socket's edge, tilted in
+    the fingers, is pushed by the wall towards the axis and slides down instead of wedging.
+    """
+
+    def __init__(self, ep, force: ForceWindow, tuning: PlacementTuning, seconds: float) -> None:
+        super().__init__(ep, int(seconds / ep.dt) + 1)
+        self.force, self.tuning = force, tuning
+        self.xy = np.zeros(2)
+        self.z = 0.0
+
+    def target(self, k: int) -> np.ndarray:
+        tu, dt = self.tuning, self.dt
+        self.z += tu.admittance * (self.force.value() - tu.push_force) * dt
+        f = self.force.lateral()
+        mag = float(np.hypot(f[0], f[1]))
+        if mag > tu.lateral_deadband:
+            self.xy += tu.lateral_admittance * (1.0 - tu.lateral_deadband / mag) * f * dt
+            r = float(np.hypot(self.xy[0], self.xy[1]))
+            if r > tu.spiral_radius:
+                self.xy *= tu.spiral_radius / r
+        X = self.X0.copy()
+        X[:2, 3] += self.xy
         X[2, 3] += self.z
         return X
 
@@ -274,7 +326,7 @@ def guarded_descent(ep, support_W: np.ndarray, tuning: PlacementTuning, *, conta
     zeroed = _zero_sensor(ep, check=check, expect=expect)
     if not zeroed.success:
         return zeroed, _bottom_above(ep, support_W)
-    force = _ForceWindow(ep, tuning.window)
+    force = ForceWindow(ep, tuning.window)
     start = _bottom_above(ep, support_W)
     depth = start + tuning.max_depth
     band = tuning.slow_band
@@ -329,7 +381,7 @@ def search_set_down(ep, support_W: np.ndarray, tuning: PlacementTuning, *, seat_
     lift = ep.line(up, check=check, collision_check=False, expect=expect)
     if not lift.success:
         return lift
-    force = _ForceWindow(ep, tuning.window)
+    force = ForceWindow(ep, tuning.window)
     z_rim = height
     pitch = 1.6 * clearance  # < 2 × clearance: a turn passes within the clearance of the socket's axis
 
@@ -356,9 +408,32 @@ def search_set_down(ep, support_W: np.ndarray, tuning: PlacementTuning, *, seat_
     out, height = guarded_descent(ep, support_W, tuning, check=check, expect=expect)
     if not out.success:
         return out
-    if height > seat_tolerance:
-        return Outcome.fail(Reason.HOLDER_COLLISION, f"after the search the vessel stopped {height * 1e3:.1f} mm "
-                            f"above the socket floor", height_m=height, spiral_s=spiral_s)
-    return Outcome.ok(f"found the socket in {spiral_s:.1f} s of spiral search and set down on a "
-                      f"{out.metrics['contact_force_n']:.1f} N contact", spiral_s=spiral_s,
+    eased = 0.0
+    if height > seat_tolerance:  # in at the edge and stopped: ease it in, free to slide where the wall pushes it
+        stopped, force = height, ForceWindow(ep, tuning.window)
+
+        def seated(e, s) -> Outcome | None:
+            if check is not None and (trip := check(e, s)) is not None:
+                return trip
+            f = force.value()
+            if (_bottom_above(e, support_W) <= seat_tolerance and len(force.samples) == force.samples.maxlen
+                    and f > tuning.contact_force):  # down, and the floor carries it (as a guarded descent ends)
+                return Outcome.ok("seated", contact_force_n=f)
+            return None
+
+        t1 = ep.robot.time()
+        seconds = stopped / (tuning.admittance * tuning.push_force) + tuning.comply_margin
+        out = ep.execute(Comply(ep, force, tuning, seconds), check=seated, expect=expect)
+        eased = ep.robot.time() - t1
+        if not out.success:
+            return out
+        height = _bottom_above(ep, support_W)
+        if "contact_force_n" not in out.metrics:
+            return Outcome.fail(Reason.HOLDER_COLLISION, f"after the search the vessel stopped {stopped * 1e3:.1f} mm "
+                                f"above the socket floor, and {eased:.1f} s of easing it in left it "
+                                f"{height * 1e3:.1f} mm above: wedged", height_m=height, spiral_s=spiral_s,
+                                eased_s=eased)
+    eased_in = f", eased in for {eased:.1f} s" if eased else ""
+    return Outcome.ok(f"found the socket in {spiral_s:.1f} s of spiral search{eased_in} and set down on a "
+                      f"{out.metrics['contact_force_n']:.1f} N contact", spiral_s=spiral_s, eased_s=eased,
                       contact_force_n=out.metrics["contact_force_n"])
