@@ -311,3 +311,32 @@ def test_the_line_into_the_station_is_clear_from_some_branches_of_its_start_and_
         assert np.allclose(p, X_start[:3, 3], atol=1e-4) and np.allclose(R, X_start[:3, :3], atol=1e-3)
         assert cartesian_path(arm, q, X_next, checker=checker)[0].success
         assert np.max(np.abs(q - q_blocked)) > 0.5  # another branch, not the blocked one nudged
+
+
+def test_a_carry_end_on_another_ik_branch_of_the_same_pose_is_told_from_one_a_millimetre_away():
+    # the place's lowering and retreat are checked from one branch; the carry must end there, not on another
+    # solution of the same TCP pose (a base joint 2.6 rad away, as in the robust ECMS campaign's episode 50)
+    from executive.execution.motions import BRANCH_TOL, off_branch
+
+    arm = ArmModel()
+    home = np.array(scene_spec().robot.home)
+    p, R = arm.fk(home)
+    X = np.eye(4)
+    X[:3, :3], X[:3, 3] = R, p
+    near = X.copy()
+    near[0, 3] += 0.001
+    out, q_near = solve_ik(arm, near, home)
+    assert out.success
+    assert off_branch(q_near, home) is None
+    turned = home.copy()
+    turned[5] += 2 * math.pi  # wrist 3 a turn round: the same placement of every link
+    assert off_branch(turned, home) is None
+    rng = np.random.default_rng(0)
+    others = []
+    for _ in range(40):
+        out, q = solve_ik(arm, X, rng.uniform(-math.pi, math.pi, 6))
+        if out.success:
+            others.append(q)
+    far = max(others, key=lambda q: float(np.max(np.abs(np.remainder(q - home + math.pi, 2 * math.pi) - math.pi))))
+    assert np.linalg.norm(arm.fk(far)[0] - p) < 1e-4  # the same TCP pose …
+    assert off_branch(far, home) is not None and BRANCH_TOL < 1.0  # … on another branch

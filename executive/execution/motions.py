@@ -34,7 +34,7 @@ from executive.motion.linear import line_trajectory
 from executive.motion.trajectory import Trajectory
 from executive.outcome import Outcome, Reason
 
-__all__ = ["Motions", "CycleCheck"]
+__all__ = ["Motions", "CycleCheck", "BRANCH_TOL", "off_branch"]
 
 #: A motion's own per-cycle check: given the episode and the monitors' sample, an outcome ends the motion.
 CycleCheck = Callable[[Any, Sample], Outcome | None]
@@ -54,6 +54,18 @@ STOP_TIME = 0.15
 RESUMES = 2
 #: s; the robot waits this long at such a stop, listening, before it resumes: past a brush's 0.05–0.2 s
 RESUME_WAIT = 0.5
+#: rad; a carry's end on the branch of ``on`` (:meth:`Motions.carry`) stands within this of it in every joint (turns
+#: aside): goals millimetres apart on one branch are milliradians apart, and two branches differ by a radian or more
+BRANCH_TOL = 0.5
+
+
+def off_branch(q: np.ndarray, on: np.ndarray | None) -> str | None:
+    """Why ``q`` is not on the IK branch of ``on`` (``None``: it is, or no branch is asked for)."""
+    if on is None:
+        return None
+    d = np.abs(np.remainder(np.asarray(q) - on + np.pi, 2 * np.pi) - np.pi)
+    j = int(np.argmax(d))
+    return None if d[j] < BRANCH_TOL else f"joint {j} {d[j]:.2f} rad from the branch the next lines were checked on"
 
 
 def _seed(rng: np.random.Generator) -> int:
@@ -158,14 +170,18 @@ class Motions:
         touching = tuple(self.checker().colliding_pairs(self.q_hold))
         return self.line(X_goal, allowed=touching, expect=self.judge.contacts_now(self.vessel_in_hand))
 
-    def carry(self, X_goal: np.ndarray, *, check: CycleCheck | None = None, then: np.ndarray | None = None) -> Outcome:
+    def carry(self, X_goal: np.ndarray, *, check: CycleCheck | None = None, then: np.ndarray | None = None,
+              on: np.ndarray | None = None) -> Outcome:
         """Move the held, open vessel to ``X_goal`` keeping it upright all the way.
 
         ``then``: the goal of the straight line that starts where the carry ends (the insertion into
         the station). A pose has several joint solutions (shoulder, elbow, wrist branches) and the
         line that follows is clear from some only: a way of carrying is taken only if that line is
         clear from the configuration it ends in (:meth:`_line_clear`); the upright RRT* is aimed at a
-        branch the line is clear from (:func:`~executive.motion.ik.line_starts`).
+        branch the line is clear from (:func:`~executive.motion.ik.line_starts`). ``on``: a
+        configuration (rad, (6,)) on the branch the motions after the carry were checked from (the
+        place's lowering and retreat): a way of carrying is taken only if it ends on that branch
+        (:data:`BRANCH_TOL`), and the upright RRT* is aimed at it.
 
         A plain joint-space RRT* path turns the wrist between its ends, and the tool's
         orientation with it: with an open beaker of liquid that is a spill. So a carry is first
@@ -175,11 +191,12 @@ class Motions:
         upright, yaw free), timed chord by chord. It resumes after a contact that went away
         (:meth:`resuming`).
         """
-        return self.resuming(lambda: self._carry(X_goal, check, then))
+        return self.resuming(lambda: self._carry(X_goal, check, then, on))
 
-    def _carry(self, X_goal: np.ndarray, check: CycleCheck | None, then: np.ndarray | None = None) -> Outcome:
+    def _carry(self, X_goal: np.ndarray, check: CycleCheck | None, then: np.ndarray | None = None,
+               on: np.ndarray | None = None) -> Outcome:
         c = self.task.cartesian
-        out = self._carry_lines([X_goal], check, then)
+        out = self._carry_lines([X_goal], check, then, on)
         if out is not None:
             return out
         p0 = self.kin.fk(self.q_hold)[0]
@@ -187,14 +204,16 @@ class Motions:
         z = max(p0[2], X_goal[2, 3]) + c.carry_clearance
         X_up0[:3, 3] = (p0[0], p0[1], z)
         X_up1[2, 3] = z
-        out = self._carry_lines([X_up0, X_up1, X_goal], check, then)
+        out = self._carry_lines([X_up0, X_up1, X_goal], check, then, on)
         if out is not None:
             return out
         lines = self._carry_failure
         t0 = time.perf_counter()
         planner = UprightPlanner(self.checker(), self.kin, planning=self.task.planning, smoothing=self.task.smoothing,
                                  cartesian=c, seed=_seed(self.streams.planner))
-        out, traj = planner.plan(self.q_hold, X_goal, dt=self.dt)
+        out, traj = planner.plan(self.q_hold, X_goal, q_hint=on, dt=self.dt)
+        if traj is not None and (why := off_branch(traj.q[-1], on)) is not None:
+            out, traj = Outcome.fail(Reason.NO_PLAN, f"upright carry ends off the branch asked for: {why}"), None
         if traj is not None and then is not None and (why := self._line_clear(traj.q[-1], then)) is not None:
             # the slice's goal nearest the start is on a branch the next line is blocked from: aim at one it is clear from
             first = f"upright carry ends on a branch the next line is blocked from ({why})"
@@ -252,10 +271,10 @@ class Motions:
         out, _ = cartesian_path(self.kin, q, X_next, checker=self.checker(), cfg=self.task.planning.ik)
         return None if out.success else out.detail
 
-    def _carry_lines(self, goals: list[np.ndarray], check: CycleCheck | None,
-                     then: np.ndarray | None = None) -> Outcome | None:
+    def _carry_lines(self, goals: list[np.ndarray], check: CycleCheck | None, then: np.ndarray | None = None,
+                     on: np.ndarray | None = None) -> Outcome | None:
         """Validate every line first (nothing moves unless all are feasible), then run them; with ``then``,
-        also the line that follows from where they end."""
+        also the line that follows from where they end; with ``on``, that they end on its branch."""
         c = self.task.cartesian
         t0 = time.perf_counter()
         checker = self.checker()
@@ -277,6 +296,10 @@ class Motions:
         if then is not None and (why := self._line_clear(q, then)) is not None:
             self.plan_time += time.perf_counter() - t0
             self._carry_failure = Outcome.fail(Reason.IN_COLLISION, f"the next line from where they end: {why}")
+            return None
+        if (why := off_branch(q, on)) is not None:
+            self.plan_time += time.perf_counter() - t0
+            self._carry_failure = Outcome.fail(Reason.NO_PLAN, f"the lines end off the branch asked for: {why}")
             return None
         self.plan_time += time.perf_counter() - t0
         worst: dict[str, Any] = {}

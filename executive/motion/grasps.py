@@ -51,6 +51,7 @@ import time
 import weakref
 from collections import Counter
 from collections.abc import Callable, Sequence
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -171,6 +172,8 @@ class Grasps:
     station: GraspCandidate | None = None  #: how the vessel was taken from (and is put back into) the station
     holder: GraspCandidate | None = None  #: how the vessel was placed in (and taken from) the holder
     handle: GraspCandidate | None = None  #: where the current sash step grips the handle bar
+    #: per role, the configuration the chosen candidate's checked lines reach where the fingers close (placing: open)
+    configurations: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
 
 
 # ---------------------------------------------------------------------------- checks

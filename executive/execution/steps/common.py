@@ -111,6 +111,10 @@ def choose(role: str, setup: Callable[[Episode, Grasps], tuple], mode: Mode = Mo
                              ik=ep.task.planning.ik, seed=int(ep.streams.ik.integers(2**31)))
         out, choice = select(candidates, checks, mode=mode)
         setattr(g, role, None if choice is None else choice.candidate)
+        if choice is None:
+            g.configurations.pop(role, None)
+        else:
+            g.configurations[role] = choice.q_grasp
         spent = time.perf_counter() - t0
         ep.plan_time += spent
         return Outcome(out.reason, out.detail, {**out.metrics, "grasp_plan_s": spent})  # with the models built
