@@ -316,7 +316,7 @@ def test_the_line_into_the_station_is_clear_from_some_branches_of_its_start_and_
 def test_a_carry_end_on_another_ik_branch_of_the_same_pose_is_told_from_one_a_millimetre_away():
     # the place's lowering and retreat are checked from one branch; the carry must end there, not on another
     # solution of the same TCP pose (a base joint 2.6 rad away, as in the robust ECMS campaign's episode 50)
-    from executive.execution.motions import BRANCH_TOL, off_branch
+    from executive.execution.motions import off_branch
 
     arm = ArmModel()
     home = np.array(scene_spec().robot.home)
@@ -339,4 +339,5 @@ def test_a_carry_end_on_another_ik_branch_of_the_same_pose_is_told_from_one_a_mi
             others.append(q)
     far = max(others, key=lambda q: float(np.max(np.abs(np.remainder(q - home + math.pi, 2 * math.pi) - math.pi))))
     assert np.linalg.norm(arm.fk(far)[0] - p) < 1e-4  # the same TCP pose …
-    assert off_branch(far, home) is not None and BRANCH_TOL < 1.0  # … on another branch
+    d = np.abs(np.remainder(far - home + math.pi, 2 * math.pi) - math.pi)
+    assert d.max() > 1.0 and off_branch(far, home) is not None  # … on another branch, a radian or more away

@@ -108,6 +108,12 @@ class ForceWindow:
         self._update()
         return sum(float(f[2]) for f in self.samples) / len(self.samples)
 
+    def carrying(self, threshold: float) -> float | None:
+        """The mean vertical force (N) once a full window of samples exceeds ``threshold``: the support has taken
+        the vessel (``None``: not yet)."""
+        f = self.value()
+        return f if len(self.samples) == self.samples.maxlen and f > threshold else None
+
     def lateral(self) -> np.ndarray:
         """The mean horizontal force (N, world x, y): a socket's wall pushing the held vessel towards its axis."""
         self._update()
@@ -335,8 +341,7 @@ def guarded_descent(ep, support_W: np.ndarray, tuning: PlacementTuning, *, conta
     def contact(e, s) -> Outcome | None:
         if check is not None and (trip := check(e, s)) is not None:
             return trip
-        f = force.value()
-        if len(force.samples) == force.samples.maxlen and f > tuning.contact_force:  # a full window only
+        if (f := force.carrying(tuning.contact_force)) is not None:
             return Outcome.ok(f"contact {f:.1f} N", contact_force_n=f)
         return None
 
@@ -415,9 +420,8 @@ def search_set_down(ep, support_W: np.ndarray, tuning: PlacementTuning, *, seat_
         def seated(e, s) -> Outcome | None:
             if check is not None and (trip := check(e, s)) is not None:
                 return trip
-            f = force.value()
-            if (_bottom_above(e, support_W) <= seat_tolerance and len(force.samples) == force.samples.maxlen
-                    and f > tuning.contact_force):  # down, and the floor carries it (as a guarded descent ends)
+            f = force.carrying(tuning.contact_force)  # read every cycle: the window stays current
+            if f is not None and _bottom_above(e, support_W) <= seat_tolerance:  # down, and the floor carries it
                 return Outcome.ok("seated", contact_force_n=f)
             return None
 

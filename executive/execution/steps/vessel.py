@@ -64,8 +64,8 @@ def _station_place_setup(ep: Episode, g: Grasps) -> tuple:
     17 mm at the same yaw).
     """
     opening = ep.belief.sash_opening
-    home = ep.layout.vessel_home_W
-    after = g.models.get(sash_opening=opening, vessel_W=home, allowed=tuple(VESSEL_NEAR))  # released, fingers open
+    after = g.models.get(sash_opening=opening, vessel_W=ep.layout.vessel_home_W,
+                         allowed=tuple(VESSEL_NEAR))  # released where it stood, the fingers open
     lift = lambda c: g.models.held(opening, c.height, leaving="station.station_frame")  # noqa: E731
     moved = lambda c: g.models.held(opening, c.height)  # noqa: E731
     picked = station(ep)
